@@ -1,0 +1,1 @@
+"""Subcommands of ``rover-crm`` that belong to the optimization package."""

@@ -1,0 +1,100 @@
+"""Checks for user-facing parameters.
+
+Every public boundary (constructors, ``reset`` options, CLI values) validates its inputs with
+these helpers, so that a bad value produces one :class:`ParameterError` whose message names the
+parameter, the value given and the allowed range. The CLI turns it into one line and exit code 2.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+
+
+class ParameterError(ValueError):
+    """A user-supplied parameter is unknown, malformed or out of its allowed range."""
+
+
+def _bound(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
+    left = "(" if lo_open or lo is None else "["
+    right = ")" if hi_open or hi is None else "]"
+    lo_text = "-inf" if lo is None else f"{lo:g}"
+    hi_text = "inf" if hi is None else f"{hi:g}"
+    return f"{left}{lo_text}, {hi_text}{right}"
+
+
+def check_range(
+    name: str,
+    value: float,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+) -> float:
+    """Return ``value`` as a float if it is finite and inside the interval, else raise.
+
+    Args:
+        name: parameter name as the user wrote it (e.g. ``"wheel.r_o"``).
+        value: the value to check.
+        lo, hi: bounds; ``None`` means unbounded on that side.
+        lo_open, hi_open: exclude the bound itself.
+        unit: unit shown in the message (e.g. ``"m"``).
+    """
+    allowed = _bound(lo, hi, lo_open, hi_open) + (f" {unit}" if unit else "")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}={value!r} is not a number; allowed range {allowed}") from None
+    too_low = lo is not None and (number <= lo if lo_open else number < lo)
+    too_high = hi is not None and (number >= hi if hi_open else number > hi)
+    if not math.isfinite(number) or too_low or too_high:
+        raise ParameterError(f"{name}={value!r} is out of range; allowed range {allowed}")
+    return number
+
+
+def check_int_range(name: str, value: float, lo: int | None = None, hi: int | None = None) -> int:
+    """Return ``value`` as an int if it is integral and inside ``[lo, hi]``, else raise."""
+    number = check_range(name, value, lo, hi)
+    if number != int(number):
+        raise ParameterError(f"{name}={value!r} must be an integer in {_bound(lo, hi, False, False)}")
+    return int(number)
+
+
+def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise naming the allowed values."""
+    allowed = list(choices)
+    if value not in allowed:
+        raise ParameterError(f"{name}={value!r} is unknown; allowed: {', '.join(allowed)}")
+    return value
+
+
+def check_known_keys(name: str, given: Mapping[str, object], known: Iterable[str]) -> None:
+    """Raise if ``given`` holds a key that is not in ``known`` (no silently dropped keys)."""
+    allowed = list(known)
+    unknown = sorted(set(given) - set(allowed))
+    if unknown:
+        raise ParameterError(
+            f"{name} has unknown key(s) {', '.join(unknown)}; allowed keys: {', '.join(allowed)}"
+        )
+
+
+def parse_key_values(option: str, text: str) -> dict[str, float]:
+    """Parse ``"a=1,b=2.5"`` into ``{"a": 1.0, "b": 2.5}``.
+
+    Args:
+        option: the option being parsed, for the error message (e.g. ``"--wheel"``).
+        text: comma-separated ``key=value`` pairs with numeric values.
+    """
+    values: dict[str, float] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ParameterError(f"{option}: {item!r} is not of the form key=value")
+        try:
+            values[key] = float(raw)
+        except ValueError:
+            raise ParameterError(f"{option}: {key}={raw!r} is not a number") from None
+    return values
