@@ -17,7 +17,16 @@ from rover_terrain_env._version import __version__
 from rover_terrain_env.validation import ParameterError
 
 #: subcommand name -> module that implements it
-SUBCOMMANDS: dict[str, str] = {}
+SUBCOMMANDS: dict[str, str] = {
+    "sensitivity": "optim.commands.sensitivity",
+    "evaluate": "optim.commands.evaluate",
+    "wheel": "rover_terrain_env.commands.wheel",
+    "simulate": "rover_terrain_env.commands.simulate",
+    "rl-train": "optim.commands.rl_train",
+    "rl-eval": "optim.commands.rl_eval",
+    "optimize": "optim.commands.optimize",
+    "report": "optim.commands.report",
+}
 
 EXIT_USAGE = 2
 

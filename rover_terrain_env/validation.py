@@ -58,7 +58,8 @@ def check_int_range(name: str, value: float, lo: int | None = None, hi: int | No
     """Return ``value`` as an int if it is integral and inside ``[lo, hi]``, else raise."""
     number = check_range(name, value, lo, hi)
     if number != int(number):
-        raise ParameterError(f"{name}={value!r} must be an integer in {_bound(lo, hi, False, False)}")
+        allowed = _bound(lo, hi, False, False)
+        raise ParameterError(f"{name}={value!r} must be an integer in {allowed}")
     return int(number)
 
 

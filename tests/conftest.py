@@ -1,6 +1,5 @@
-"""Test-wide settings: headless plotting and the CPU backend for Taichi."""
+"""Test-wide settings: headless plotting."""
 
 import os
 
 os.environ.setdefault("MPLBACKEND", "Agg")
-os.environ.setdefault("ROVER_CRM_ARCH", "cpu")

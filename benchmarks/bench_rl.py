@@ -1,0 +1,237 @@
+"""What RL training on ``RoverCRM-v0`` costs: env steps per second, and wall time to match the PID.
+
+Prints one JSON object per measurement to stdout (and appends them to ``--json FILE``):
+
+- ``"bench": "env_sps"``, one per ``--spacings`` value: first reset (terrain build and
+  settling; Taichi JIT only for the first spacing of the process), warm reset, and env steps per
+  second of the pure PID (``pid`` mode, zero residual) on the sine path, with the real-time
+  factor (simulated s per wall s).
+- ``"bench": "train_to_pid"`` (unless ``--no-train``): trains a policy at ``--train-spacing``
+  and evaluates it deterministically every ``--eval-every`` env steps on a held-out sine
+  episode; reports the wall time until its RMS cross-track error is at most the default PID's
+  (5.5 / 0 / 1) with the episode finished ("ok", unless the PID's did not finish either), or
+  ``matched: false`` at ``--cap-s``.
+
+    python benchmarks/bench_rl.py --spacings 0.04 0.02 --cap-s 1200 --json rl.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def env_steps_per_second(spacing: float, steps: int, arch: str, seed: int) -> dict[str, Any]:
+    """Time resets and ``steps`` env steps of the PID on the sine path at ``spacing`` [m]."""
+    import gymnasium as gym
+
+    import rover_terrain_env  # noqa: F401  (registers RoverCRM-v0)
+    from optim.rl_config import ENV_ID
+
+    env = gym.make(ENV_ID, scenario="sine", spacing=spacing, control="pid", arch=arch)
+    started = time.perf_counter()
+    env.reset(seed=seed)
+    first_reset_s = time.perf_counter() - started
+    started = time.perf_counter()
+    _, info = env.reset(seed=seed)
+    warm_reset_s = time.perf_counter() - started
+    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    step_wall = 0.0
+    simulated = 0.0
+    previous = info["time"]
+    episodes_ended = 0
+    for _ in range(steps):
+        started = time.perf_counter()
+        _, _, terminated, truncated, info = env.step(zero)
+        step_wall += time.perf_counter() - started
+        simulated += info["time"] - previous
+        previous = info["time"]
+        if terminated or truncated:
+            episodes_ended += 1
+            _, info = env.reset(seed=seed)
+            previous = info["time"]
+    env.close()
+    return {
+        "bench": "env_sps",
+        "spacing": spacing,
+        "arch": arch,
+        "control": "pid",
+        "steps": steps,
+        "step_wall_s": round(step_wall, 3),
+        "sps": round(steps / step_wall, 2),
+        "realtime_factor": round(simulated / step_wall, 4),
+        "first_reset_s": round(first_reset_s, 3),
+        "warm_reset_s": round(warm_reset_s, 3),
+        "episodes_ended": episodes_ended,
+        "seed": seed,
+    }
+
+
+def pid_reference(spacing: float, arch: str, seed: int) -> dict[str, Any]:
+    """The default PID's held-out sine episode at ``spacing`` (the target to match)."""
+    import gymnasium as gym
+
+    import rover_terrain_env  # noqa: F401
+    from optim.rl_compare import run_episode
+    from optim.rl_config import ENV_ID
+
+    env = gym.make(ENV_ID, scenario="sine", spacing=spacing, control="pid", arch=arch)
+    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    record = run_episode(env, lambda _obs: zero, seed, {}, "pid")
+    env.close()
+    return record.metrics
+
+
+def match_pid_callback(
+    eval_env: Any, target: dict[str, Any], eval_every: int, cap_s: float, seed: int
+):
+    """An SB3 callback that evaluates the policy and stops at a match or at the wall-time cap.
+
+    A match: RMS cross-track error at most the PID's ``target["rms_error_m"]``, with the
+    episode finished ("ok"), unless the PID did not finish either (then its status may differ).
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from optim.rl import deterministic_action
+    from optim.rl_compare import run_episode
+
+    target_rms, target_status = target["rms_error_m"], target["status"]
+
+    class MatchPID(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.started = time.perf_counter()
+            self.last_eval = self.model.num_timesteps
+            self.evaluations: list[dict[str, Any]] = []
+            self.matched_at: dict[str, Any] | None = None
+
+        def _on_step(self) -> bool:
+            wall = time.perf_counter() - self.started
+            if self.model.num_timesteps - self.last_eval >= eval_every:
+                self.last_eval = self.model.num_timesteps
+                normalizer = self.model.get_vec_normalize_env()
+                record = run_episode(
+                    eval_env,
+                    lambda obs: deterministic_action(self.model, normalizer, obs),
+                    seed,
+                    {},
+                    "rl",
+                )
+                entry = {
+                    "timesteps": int(self.model.num_timesteps),
+                    "wall_s": round(wall, 2),
+                    "status": record.metrics["status"],
+                    "rms_error_m": record.metrics["rms_error_m"],
+                    "objective": record.metrics["objective"],
+                }
+                self.evaluations.append(entry)
+                print(json.dumps({"evaluation": entry}), file=sys.stderr)
+                finished = entry["status"] == "ok" or target_status != "ok"
+                if finished and entry["rms_error_m"] <= target_rms:
+                    self.matched_at = entry
+                    return False
+            return wall < cap_s
+
+    return MatchPID()
+
+
+def train_to_pid(options: argparse.Namespace) -> dict[str, Any]:
+    """Train until the policy's sine RMS error matches the default PID's, or the cap."""
+    import gymnasium as gym
+
+    from optim.rl import held_out_seeds, train
+    from optim.rl_config import ENV_ID, Args
+
+    seed = held_out_seeds(1)[0]
+    reference = pid_reference(options.train_spacing, options.arch, seed)
+    args = Args(
+        algo=options.algo,
+        control=options.control,
+        spacing=options.train_spacing,
+        arch=options.arch,
+        seed=options.seed,
+        n_envs=options.n_envs,
+        total_timesteps=options.max_timesteps,
+        checkpoint_every=options.max_timesteps,
+        output_dir=options.output_dir,
+        progress=False,
+    )
+    eval_env = gym.make(ENV_ID, **args.env_kwargs("sine"))
+    callback = match_pid_callback(eval_env, reference, options.eval_every, options.cap_s, seed)
+    result = train(args, callbacks=[callback])
+    eval_env.close()
+    matched = callback.matched_at
+    return {
+        "bench": "train_to_pid",
+        "algo": args.algo,
+        "control": args.control,
+        "spacing": args.spacing,
+        "arch": args.arch,
+        "n_envs": args.n_envs,
+        "seed": args.seed,
+        "eval_seed": seed,
+        "cap_s": options.cap_s,
+        "pid_status": reference["status"],
+        "pid_rms_error_m": reference["rms_error_m"],
+        "pid_objective": reference["objective"],
+        "matched": matched is not None,
+        "wall_to_match_s": matched["wall_s"] if matched else None,
+        "timesteps_to_match": matched["timesteps"] if matched else None,
+        "timesteps": result.num_timesteps,
+        "train_wall_s": round(result.wall_s, 2),
+        "evaluations": callback.evaluations,
+        "run_dir": str(result.run_dir),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmarks chosen on the command line; one JSON line each."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--spacings", type=float, nargs="*", default=[0.04, 0.02])
+    parser.add_argument("--sps-steps", type=int, default=200, help="env steps timed per spacing")
+    parser.add_argument("--train", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument("--train-spacing", type=float, default=0.04)
+    parser.add_argument("--algo", default="ppo", choices=("ppo", "sac"))
+    parser.add_argument("--control", default="steer", choices=("steer", "pid"))
+    parser.add_argument("--n-envs", type=int, default=1)
+    parser.add_argument("--max-timesteps", type=int, default=1_000_000)
+    parser.add_argument("--eval-every", type=int, default=2048, help="env steps between checks")
+    parser.add_argument("--cap-s", type=float, default=1800.0, help="wall-time cap of training")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--arch", default="cpu")
+    parser.add_argument("--output-dir", default=None, help="run directory (default: a temp dir)")
+    parser.add_argument("--json", default=None, help="append the JSON lines to this file")
+    options = parser.parse_args(argv)
+    options.output_dir = options.output_dir or tempfile.mkdtemp(prefix="bench_rl_")
+
+    from rover_terrain_env import __version__
+
+    context = {"version": __version__, "cpu_count": os.cpu_count()}
+    # Taichi prints banners to stdout (in worker processes too): keep fd 1 for the JSON lines
+    json_out = os.fdopen(os.dup(sys.stdout.fileno()), "w")
+    sys.stdout.flush()
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+
+    def emit(result: dict[str, Any]) -> None:
+        line = json.dumps({**result, **context})
+        print(line, file=json_out, flush=True)
+        if options.json:
+            with Path(options.json).open("a") as handle:
+                handle.write(line + "\n")
+
+    for spacing in options.spacings:
+        emit(env_steps_per_second(spacing, options.sps_steps, options.arch, options.seed))
+    if options.train:
+        emit(train_to_pid(options))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,141 @@
+"""``rover-crm optimize``: run one of the paper's optimization studies into a trial store.
+
+Contract (issue 6)::
+
+    rover-crm optimize --study {pull,joint,looped,iterated} --budget N --sobol M --spacing D
+        --workers K --store FILE [--scheduler ADDR] [--resume] [--seed S]
+
+``--budget`` and ``--sobol`` take one value for every stage or a comma list per stage (e.g.
+``2000,1000`` for looped); they default to the paper's. ``--executor dask`` without
+``--scheduler`` starts a local Dask cluster of K worker processes. Bad input exits with code 2
+and one line.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from rover_terrain_env.validation import (
+    ParameterError,
+    check_choice,
+    check_int_range,
+    check_range,
+)
+
+HELP = "Optimize wheel geometry and steering gains by Bayesian optimization (paper studies)."
+
+EXECUTORS = ("process", "dask")
+PATHS = ("fast", "full")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the options of ``rover-crm optimize``."""
+    add = parser.add_argument
+    add("--study", required=True, help="pull, joint, looped or iterated")
+    add("--budget", default=None, help="total trials per stage, N or N1,N2 (default: paper's)")
+    add("--sobol", default=None, help="Sobol trials per stage, M or M1,M2 (default: paper's)")
+    add("--spacing", default="0.02", help="particle spacing d0 [m] or preset (default 0.02)")
+    add("--workers", default="1", help="evaluations run in parallel (default 1)")
+    add("--store", required=True, help="SQLite trial store (created if missing)")
+    add("--scheduler", default=None, help="address of a running Dask scheduler")
+    add("--executor", default="process", help="process (default) or dask (local cluster)")
+    add("--resume", action="store_true", help="continue the study already in --store")
+    add("--seed", default="0", help="seed of the Sobol sequence, the BO and the episodes")
+    add("--bo", default="fast", help="fast (default: refit schedule) or full (refit always)")
+    add("--failure-rule", default="worst", help="failed trials in the GP: worst or exclude")
+    add("--max-cycles", default="3", help="iterated study: most wheel/gains cycles (default 3)")
+    add("--tolerance", default="0.01", help="iterated study: relative improvement to go on")
+    add("--arch", default="auto", help="Taichi backend of the episodes: auto, cpu or cuda")
+    add("--max-time", default=None, help="episode time limit [s] (default: the scenario's)")
+    add("--no-progress", action="store_true", help="do not show the progress bar")
+
+
+def _counts(option: str, text: str | None, lo: int) -> list[int] | None:
+    if text is None:
+        return None
+    parts = [p.strip() for p in str(text).split(",") if p.strip()]
+    if not parts or len(parts) > 2:
+        raise ParameterError(f"{option}={text!r} must be N or N1,N2")
+    values = []
+    for part in parts:
+        try:
+            number = float(part)
+        except ValueError:
+            raise ParameterError(f"{option}={part!r} is not an integer") from None
+        values.append(check_int_range(option, number, lo, 1_000_000))
+    return values
+
+
+def _options(args: argparse.Namespace) -> dict:
+    """Validate every option before anything heavy is imported."""
+    from optim.studies import STUDIES
+    from rover_terrain_env.fidelity import resolve_spacing
+
+    study = check_choice("--study", args.study, STUDIES)
+    budgets = _counts("--budget", args.budget, 1)
+    sobols = _counts("--sobol", args.sobol, 1)
+    executor = check_choice("--executor", args.executor, EXECUTORS)
+    return {
+        "study": study,
+        "budgets": budgets,
+        "sobols": sobols,
+        "spacing": resolve_spacing(args.spacing),
+        "workers": check_int_range("--workers", _number("--workers", args.workers), 1, 4096),
+        "seed": check_int_range("--seed", _number("--seed", args.seed), 0, 2**31 - 1),
+        "executor": "dask" if args.scheduler else executor,
+        "path": check_choice("--bo", args.bo, PATHS),
+        "failure_rule": check_choice("--failure-rule", args.failure_rule, ("worst", "exclude")),
+        "max_cycles": check_int_range(
+            "--max-cycles", _number("--max-cycles", args.max_cycles), 1, 100
+        ),
+        "tolerance": check_range("--tolerance", args.tolerance, 0.0, 1.0),
+        "arch": check_choice("--arch", args.arch, ("auto", "cpu", "cuda")),
+        "max_time": None
+        if args.max_time is None
+        else check_range("--max-time", args.max_time, 0.0, 3600.0, lo_open=True, unit="s"),
+    }
+
+
+def _number(option: str, text: str) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{option}={text!r} is not a number") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the study; print each stage's best design; return 0."""
+    options = _options(args)
+    from optim.bo import BOSettings
+    from optim.executors import open_pool
+    from optim.store import TrialStore
+    from optim.studies import environment_objectives, run_study
+
+    if options["path"] == "full":
+        settings = BOSettings.full_refit(failure_rule=options["failure_rule"])
+    else:
+        settings = BOSettings(failure_rule=options["failure_rule"])
+    objectives = environment_objectives(
+        options["spacing"], options["seed"], options["arch"], options["max_time"]
+    )
+
+    def announce(result) -> None:
+        head = f"{result.study} stage {result.stage}: {result.n_trials} trials "
+        head += f"({result.n_failed} failed)"
+        if result.best_design is None:
+            print(f"{head}, no successful trial", flush=True)
+            return
+        design = ", ".join(f"{k}={v:.4g}" for k, v in result.best_design.items())
+        print(f"{head}, best J={result.best_objective:.4g}: {design}", flush=True)
+
+    with (
+        TrialStore(args.store) as store,
+        open_pool(options["executor"], options["workers"], scheduler=args.scheduler) as pool,
+    ):
+        run_study(
+            options["study"], store, pool, objectives=objectives, seed=options["seed"],
+            spacing=options["spacing"], budgets=options["budgets"], sobols=options["sobols"],
+            settings=settings, resume=args.resume, progress=not args.no_progress,
+            max_cycles=options["max_cycles"], tolerance=options["tolerance"], on_stage=announce,
+        )  # fmt: skip
+    return 0

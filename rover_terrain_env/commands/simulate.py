@@ -1,0 +1,159 @@
+"""``rover-crm simulate``: run one closed-loop episode and report the paper's metrics.
+
+Contract (issue 4)::
+
+    rover-crm simulate --scenario {pull,sine,racetrack,single-wheel}
+        --wheel r_o=..,w_r=..,g_r=..,n_g=..,alpha_g=.. --pid kp=..,ki=..,kd=..
+        --spacing D --seed N --json OUT.json [--plot OUT.png]
+        [--soil rho=..,mu_s=..,mu_2=..,cohesion=..,E=..,nu=..,I0=..]
+        [--terrain length=..,width=..,depth=..] [--rig mass=..,omega=..,slope_deg=..[,slip=..]]
+
+Missing options take the paper's defaults. Bad input raises ``ParameterError`` (one line,
+exit code 2). A one-line summary goes to stdout; the result object to ``--json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from rover_terrain_env.validation import (
+    ParameterError,
+    check_choice,
+    check_int_range,
+    check_known_keys,
+    check_range,
+    parse_key_values,
+)
+
+HELP = "Run one rover (or single-wheel) episode on CRM terrain and report its metrics."
+
+SCENARIO_NAMES = ("pull", "sine", "racetrack", "single-wheel")
+TERRAIN_KEYS = ("length", "width", "depth")
+RIG_KEYS = ("mass", "omega", "slope_deg", "slip")
+ARCHS = ("auto", "cpu", "cuda")
+#: spacing range accepted by the CLI [m] (5 mm is the paper's; 2 cm the CPU default)
+SPACING_RANGE = (0.002, 0.1)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the options of ``rover-crm simulate``."""
+    add = parser.add_argument
+    add("--scenario", default="pull", help="pull (default), sine, racetrack or single-wheel")
+    add("--wheel", default="", help="wheel design r_o=..,w_r=..,g_r=..,n_g=..,alpha_g=.. [m, deg]")
+    add("--pid", default="", help="steering gains kp=..,ki=..,kd=.. (default: the scenario's)")
+    add("--spacing", default="0.02", help="particle spacing d0 [m] (default 0.02)")
+    add("--seed", default="0", help="seed (picks the racetrack; recorded) (default 0)")
+    add("--json", dest="json_out", default=None, help="write the result object to this file")
+    add("--plot", default=None, help="write a PNG of the run (top view with ruts / rig series)")
+    add("--soil", default="", help="soil rho=..,mu_s=..,mu_2=..,cohesion=..,E=..,nu=..,I0=..")
+    add("--terrain", default="", help="terrain length=..,width=..,depth=.. [m]")
+    add("--rig", default="", help="single-wheel rig mass=..,omega=..,slope_deg=..[,slip=..]")
+    add("--max-time", default=None, help="time limit [s] (default: the scenario's)")
+    add("--objective", default="paper", help="objective constants: paper (default) or code")
+    add("--weights", default="", help="objective weights w_s=..,w_t=..,w_p=.. (sum 1)")
+    add("--arch", default="auto", help="Taichi backend: auto (default), cpu or cuda")
+    add("--no-progress", action="store_true", help="do not show the progress bar")
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    """Validate every option before anything is built (ParameterError on bad input)."""
+    scenario = check_choice("--scenario", args.scenario, SCENARIO_NAMES)
+    overrides: dict[str, Any] = {}
+    terrain = parse_key_values("--terrain", args.terrain)
+    check_known_keys("--terrain", terrain, TERRAIN_KEYS)
+    overrides.update(terrain)
+    rig = parse_key_values("--rig", args.rig)
+    if rig and scenario != "single-wheel":
+        raise ParameterError(f"--rig applies only to --scenario single-wheel, not {scenario!r}")
+    check_known_keys("--rig", rig, RIG_KEYS)
+    overrides.update(rig)
+    max_time = args.max_time
+    from rover_terrain_env.control import PIDGains
+    from rover_terrain_env.episode import as_soil, as_wheel
+    from rover_terrain_env.metrics import ObjectiveWeights
+
+    wheel = as_wheel(parse_key_values("--wheel", args.wheel))
+    if scenario != "single-wheel":
+        wheel.check_study_bounds()
+    pid = parse_key_values("--pid", args.pid) or None
+    if pid is not None:
+        PIDGains.from_dict(pid)
+    soil = parse_key_values("--soil", args.soil) or None
+    as_soil(soil)
+    weights = parse_key_values("--weights", args.weights) or None
+    return {
+        "scenario": scenario,
+        "wheel": wheel,
+        "pid": pid,
+        "spacing": check_range("--spacing", args.spacing, *SPACING_RANGE, unit="m"),
+        "seed": check_int_range("--seed", args.seed, 0, 2**31 - 1),
+        "soil": soil,
+        "overrides": overrides,
+        "max_time": None
+        if max_time is None
+        else check_range("--max-time", max_time, 0.0, 3600.0, lo_open=True, unit="s"),
+        "objective": check_choice("--objective", args.objective, ("paper", "code")),
+        "weights": None if weights is None else ObjectiveWeights.from_dict(weights),
+        "arch": check_choice("--arch", args.arch, ARCHS),
+    }
+
+
+def _run_rover(opts: dict[str, Any], progress: bool, plot: str | None) -> Any:
+    from rover_terrain_env.episode import RoverEpisode, run_to_end
+
+    episode = RoverEpisode(
+        opts["scenario"], opts["spacing"], opts["arch"], opts["soil"], max_time=opts["max_time"],
+        scenario_overrides=opts["overrides"], objective=opts["objective"],
+    )  # fmt: skip
+    episode.reset(wheel=opts["wheel"], pid=opts["pid"], seed=opts["seed"])
+    run_to_end(episode, progress)
+    result = episode.result(opts["weights"], record_trajectory=True)
+    if plot:
+        from rover_terrain_env.plotting import plot_episode
+
+        plot_episode(
+            plot, heightmap=episode.terrain.heightmap(), reference=episode.scenario.reference,
+            path_points=episode.path.sample(20), trajectory=result.trajectory,
+            title=_title(result),
+        )  # fmt: skip
+    return result
+
+
+def _title(result: Any) -> str:
+    wheel = ", ".join(f"{k}={v:g}" for k, v in result.wheel.items())
+    return (
+        f"{result.scenario}: {result.status}, t={result.time_s:.2f} s, "
+        f"J={result.objective:.2f} | d0={result.spacing:g} m | {wheel}"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the episode, write ``--json`` / ``--plot``, print a summary; returns 0."""
+    opts = _options(args)
+    progress = not args.no_progress
+    if opts["scenario"] == "single-wheel":
+        from rover_terrain_env.episode import evaluate
+
+        result = evaluate(
+            opts["wheel"], scenario="single-wheel", spacing=opts["spacing"], seed=opts["seed"],
+            soil=opts["soil"], arch=opts["arch"], max_time=opts["max_time"], progress=progress,
+            scenario_overrides=opts["overrides"],
+        )  # fmt: skip
+        if args.plot:
+            from rover_terrain_env.plotting import plot_single_wheel
+
+            plot_single_wheel(args.plot, result.extra["series"], _title(result))
+    else:
+        result = _run_rover(opts, progress, args.plot)
+    payload = result.to_dict()
+    if args.json_out:
+        Path(args.json_out).write_text(json.dumps(payload, indent=2) + "\n")
+    print(
+        f"{result.scenario}: status={result.status} time_s={result.time_s:.3f} "
+        f"objective={payload['objective']} wall_s={result.wall_s:.1f}"
+        + (f" -> {args.json_out}" if args.json_out else "")
+    )
+    return 0

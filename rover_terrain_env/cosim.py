@@ -1,0 +1,172 @@
+"""The co-simulation coupler: wheel states to the terrain, terrain wrenches to the vehicle.
+
+One meta-step (explicit force-displacement coupling, as Chrono::FSI):
+
+1. read every wheel's pose and velocity from the vehicle (world frame);
+2. advance the terrain ``exchange_interval`` SPH steps of ``terrain.dt``, the wheels moving
+   rigidly with the read velocities (position extrapolated linearly, orientation rotated by
+   the angular velocity) and the terrain wrench of each step accumulated;
+3. hand the mean wrench per wheel (force, torque about the wheel centre; world frame) to the
+   vehicle and advance it ``exchange_interval * vehicle_substeps`` steps of
+   ``terrain.dt / vehicle_substeps``.
+
+The default (1, 1) is the paper's: one meta-step = one SPH step = one vehicle step.
+The coupler knows nothing of rovers: a "vehicle" is anything with ``wheel_states()``,
+``set_wheel_wrenches(forces, torques)`` and ``step(n)`` (the rover, the single-wheel carriage).
+Time spent in terrain steps, vehicle steps and the exchange itself is measured.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from rover_terrain_env.validation import check_int_range
+
+
+class Vehicle(Protocol):
+    """What the coupler needs from the multibody side (arrays over its k wheels)."""
+
+    def wheel_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(pos (k,3) [m], quat (k,4) wxyz, lin_vel (k,3) [m/s], ang_vel (k,3) [rad/s])."""
+        ...
+
+    def set_wheel_wrenches(self, forces: np.ndarray, torques: np.ndarray) -> None:
+        """World forces (k,3) [N] and torques (k,3) [N m] about each wheel centre."""
+        ...
+
+    def step(self, n: int = 1) -> None:
+        """Advance n steps of the vehicle's own timestep."""
+        ...
+
+
+@dataclass(frozen=True, kw_only=True)
+class CouplingSettings:
+    """How often the two sides exchange data.
+
+    Attributes:
+        exchange_interval: SPH steps per meta-step (1 = exchange every SPH step, the paper's).
+        vehicle_substeps: vehicle steps per SPH step (the vehicle step is dt / substeps).
+    """
+
+    exchange_interval: int = 1
+    vehicle_substeps: int = 1
+
+    def __post_init__(self) -> None:
+        check_int_range("exchange_interval", self.exchange_interval, 1, 1000)
+        check_int_range("vehicle_substeps", self.vehicle_substeps, 1, 1000)
+
+
+@dataclass
+class CouplingTimers:
+    """Wall time [s] spent in terrain steps, vehicle steps, and the exchange between them."""
+
+    terrain_s: float = 0.0
+    vehicle_s: float = 0.0
+    coupling_s: float = 0.0
+
+    def to_dict(self) -> dict[str, float]:
+        """``{"terrain_s":.., "vehicle_s":.., "coupling_s":..}``."""
+        return asdict(self)
+
+
+def rotate_quaternion(quat_wxyz: np.ndarray, ang_vel: np.ndarray, duration: float) -> np.ndarray:
+    """Orientations ``(k, 4)`` after rotating at the world angular velocities ``(k, 3)``
+    [rad/s] for ``duration`` [s] (exact for a constant rate)."""
+    angle_vec = ang_vel * duration
+    angle = np.linalg.norm(angle_vec, axis=1, keepdims=True)
+    half = 0.5 * angle
+    with np.errstate(invalid="ignore", divide="ignore"):
+        axis = np.where(angle > 0.0, angle_vec / angle, 0.0)
+    dw, dv = np.cos(half), np.sin(half) * axis  # (k,1), (k,3)
+    w, v = quat_wxyz[:, :1], quat_wxyz[:, 1:]
+    out_w = dw * w - np.sum(dv * v, axis=1, keepdims=True)
+    out_v = dw * v + w * dv + np.cross(dv, v)
+    return np.hstack([out_w, out_v])
+
+
+class Coupler:
+    """Advances a terrain and a vehicle together in meta-steps.
+
+    Args:
+        terrain: a ``CRMTerrain`` holding one body per vehicle wheel.
+        vehicle: the multibody side (see :class:`Vehicle`), whose timestep must be
+            ``terrain.dt / settings.vehicle_substeps``.
+        bodies: terrain body id of each vehicle wheel, in the vehicle's wheel order.
+        settings: exchange interval and vehicle substeps.
+    """
+
+    def __init__(
+        self,
+        terrain: Any,
+        vehicle: Vehicle,
+        bodies: Sequence[int],
+        settings: CouplingSettings | None = None,
+    ) -> None:
+        self.terrain = terrain
+        self.vehicle = vehicle
+        self.bodies = list(bodies)
+        self.settings = settings or CouplingSettings()
+        self.timers = CouplingTimers()
+        self.sph_steps = 0
+        self.last_forces = np.zeros((len(self.bodies), 3))
+        self.last_torques = np.zeros((len(self.bodies), 3))
+
+    def reset_counters(self) -> None:
+        """Zero the timers and the SPH step count (at the start of an episode)."""
+        self.timers = CouplingTimers()
+        self.sph_steps = 0
+
+    @property
+    def meta_step(self) -> float:
+        """Simulated time of one meta-step [s]."""
+        return float(self.terrain.dt) * self.settings.exchange_interval
+
+    def send_states(self) -> None:
+        """Put every wheel body where the vehicle says it is now."""
+        self._send(*self.vehicle.wheel_states(), 0.0)
+
+    def _send(
+        self, pos: np.ndarray, quat: np.ndarray, lin: np.ndarray, ang: np.ndarray, lead: float
+    ) -> None:
+        if lead > 0.0:
+            pos = pos + lin * lead
+            quat = rotate_quaternion(quat, ang, lead)
+        for i, body in enumerate(self.bodies):
+            self.terrain.set_body_state(body, pos[i], quat[i], lin[i], ang[i])
+
+    def advance(self) -> None:
+        """One meta-step (see the module docstring). May raise ``TerrainDivergenceError``."""
+        clock = time.perf_counter
+        t0 = clock()
+        terrain_time = 0.0
+        interval = self.settings.exchange_interval
+        pos, quat, lin, ang = self.vehicle.wheel_states()
+        forces = np.zeros((len(self.bodies), 3))
+        torques = np.zeros_like(forces)
+        dt = float(self.terrain.dt)
+        for k in range(interval):
+            self._send(pos, quat, lin, ang, k * dt)
+            ts = clock()
+            self.terrain.step()
+            terrain_time += clock() - ts
+            for i, body in enumerate(self.bodies):
+                force, torque = self.terrain.body_wrench(body)
+                forces[i] += force
+                torques[i] += torque
+        if interval > 1:
+            forces /= interval
+            torques /= interval
+        self.last_forces, self.last_torques = forces, torques
+        self.vehicle.set_wheel_wrenches(forces, torques)
+        tv = clock()
+        self.vehicle.step(interval * self.settings.vehicle_substeps)
+        end = clock()
+        self.sph_steps += interval
+        self.timers.terrain_s += terrain_time
+        self.timers.vehicle_s += end - tv
+        self.timers.coupling_s += (end - t0) - terrain_time - (end - tv)

@@ -1,0 +1,582 @@
+"""One closed-loop episode of the rover on CRM terrain, and ``evaluate`` (one call = one run).
+
+:class:`RoverEpisode` owns a terrain, a rover, the scenario's path follower and the metric
+accumulators. The terrain (Taichi fields, soil, walls and the four wheel bodies) is built once
+and snapshotted; each :meth:`RoverEpisode.reset` restores the snapshot, swaps only the wheel
+markers when the design changes, and rebuilds the (cheap) MuJoCo rover. :meth:`advance` runs
+co-simulation meta-steps; the driver and the metrics are updated every control period.
+
+Failures end the episode with a named status, never an exception: "diverged" (terrain
+divergence, non-finite or runaway vehicle state), "flipped" (chassis tilted past
+``FLIP_TILT_RAD``), "stuck" (too little path progress), "left_terrain" (a wheel centre off the
+soil) and "timeout" (the goal not reached in the scenario's time limit).
+"""
+
+from __future__ import annotations
+
+import math
+import time as wallclock
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from rover_terrain_env._version import __version__
+from rover_terrain_env.control import DriverCommand, PathFollower, PIDGains
+from rover_terrain_env.cosim import Coupler, CouplingSettings
+from rover_terrain_env.metrics import (
+    EpisodeMetrics,
+    ObjectiveConstants,
+    ObjectiveWeights,
+    composite,
+)
+from rover_terrain_env.scenarios import PAPER_SOIL, SCENARIOS, RoverScenario, get_scenario
+from rover_terrain_env.validation import ParameterError, check_choice, check_range
+
+FAILURES = ("diverged", "flipped", "stuck", "left_terrain", "timeout")
+#: chassis tilt (angle between its z axis and world up) that counts as flipped [rad]
+FLIP_TILT_RAD = math.radians(60.0)
+#: chassis speed above which the state counts as diverged [m/s] (paper code: v_z > 15)
+RUNAWAY_SPEED_MPS = 15.0
+#: chassis angular rate above which the state counts as diverged [rad/s] (paper code: 10)
+RUNAWAY_RATE_RADPS = 10.0
+#: chassis height above the soil above which it counts as diverged [m] (paper code: 0.8)
+RUNAWAY_HEIGHT_M = 0.8
+#: time after which the runaway checks apply [s] (paper code: 0.3)
+RUNAWAY_CHECK_START_S = 0.3
+#: gap between the wheel bottoms and the soil at the start [m] (the rover settles during the
+#: 0.5 s hold; the paper's code drops it from 0.3 m)
+START_GAP_M = 0.005
+TRAJECTORY_KEYS = (
+    "t", "x", "y", "z", "yaw", "roll", "pitch", "speed", "lateral_speed",
+    "steering", "throttle", "power", "cross_track",
+)  # fmt: skip
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if value is not None and math.isfinite(value) else None
+
+
+@dataclass
+class EpisodeResult:
+    """Outcome of one episode (``to_dict`` is the ``rover-crm simulate --json`` contract).
+
+    Times in s, lengths in m, power in W, angles in rad. ``objective`` is NaN unless
+    ``status == "ok"``. ``extra`` holds scenario-specific results (single-wheel: slip,
+    sinkage_m, drawbar_n, torque_nm and their series) and is merged into ``to_dict``.
+    """
+
+    scenario: str
+    spacing: float
+    wheel: dict[str, float]
+    pid: dict[str, float]
+    seed: int
+    status: str
+    time_s: float
+    rms_error_m: float
+    mean_power_w: float
+    side_slip_rms_rad: float
+    objective: float
+    objective_terms: dict[str, float]
+    weights: dict[str, float]
+    wall_s: float
+    sim_steps: int
+    particles: int
+    version: str = __version__
+    timing: dict[str, float] = field(default_factory=dict)
+    objective_preset: str = "paper"
+    soil: dict[str, float] = field(default_factory=dict)
+    arch: str = "cpu"
+    trajectory: dict[str, list[float]] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dict; non-finite floats become ``None`` (JSON null)."""
+        out: dict[str, Any] = {}
+        for key, value in self.__dict__.items():
+            if key == "extra" or (key == "trajectory" and value is None):
+                continue
+            out[key] = value
+        out.update(
+            {k: _finite_or_none(v) if isinstance(v, float) else v for k, v in self.extra.items()}
+        )
+        for key in ("time_s", "rms_error_m", "mean_power_w", "side_slip_rms_rad", "objective"):
+            out[key] = _finite_or_none(out[key])
+        out["objective_terms"] = {k: _finite_or_none(v) for k, v in self.objective_terms.items()}
+        return out
+
+
+def as_wheel(wheel: Any) -> Any:
+    """A ``WheelDesign`` from a design, a dict of the five variables (missing keys from the
+    default wheel), or None (the default wheel)."""
+    from rover_terrain_env.vehicle import WheelDesign
+    from rover_terrain_env.vehicle.rover import DEFAULT_WHEEL
+
+    if wheel is None:
+        return DEFAULT_WHEEL
+    if isinstance(wheel, WheelDesign):
+        return wheel
+    if isinstance(wheel, Mapping):
+        return WheelDesign.from_dict({**DEFAULT_WHEEL.to_dict(), **dict(wheel)})
+    raise ParameterError(
+        f"wheel={wheel!r} must be a WheelDesign or a dict of r_o, w_r, g_r, n_g, alpha_g"
+    )
+
+
+def as_pid(pid: Any, default: PIDGains) -> PIDGains:
+    """``PIDGains`` from gains, a dict (missing keys from ``default``) or None (``default``)."""
+    if pid is None:
+        return default
+    if isinstance(pid, PIDGains):
+        return pid
+    if isinstance(pid, Mapping):
+        return PIDGains.from_dict({**default.to_dict(), **dict(pid)})
+    raise ParameterError(f"pid={pid!r} must be PIDGains or a dict of kp, ki, kd")
+
+
+def as_soil(soil: Any, base: Mapping[str, float] | None = None) -> Any:
+    """A terrain ``Soil``: the paper's soil, updated by ``base`` then by ``soil``."""
+    from rover_terrain_env.terrain import Soil
+
+    if isinstance(soil, Soil):
+        return soil
+    values = {**PAPER_SOIL, **dict(base or {})}
+    if soil is not None:
+        if not isinstance(soil, Mapping):
+            raise ParameterError(f"soil={soil!r} must be a dict of soil parameters")
+        values.update(soil)
+    return Soil.from_dict(values)
+
+
+class RoverEpisode:
+    """A resettable closed-loop rover episode on CRM terrain.
+
+    Args:
+        scenario: "pull", "sine" or "racetrack".
+        spacing: particle spacing d0 [m] (fidelity).
+        arch: Taichi backend, "auto", "cpu" or "cuda".
+        soil: soil parameters (dict or ``Soil``); default the paper's.
+        gravity: world gravity [m/s^2].
+        max_time: time limit [s]; default the scenario's.
+        scenario_overrides: named scenario parameters to change (see the scenario's Params).
+        objective: "paper" or "code" constants, or an ``ObjectiveConstants``.
+        coupling: exchange interval and vehicle substeps.
+        sph_settings: terrain ``SPHSettings`` (default the terrain's).
+        control_period: driver and metric period [s]; default the scenario's (10 ms).
+    """
+
+    def __init__(
+        self,
+        scenario: str = "sine",
+        spacing: float = 0.02,
+        arch: str = "auto",
+        soil: Mapping[str, float] | Any | None = None,
+        gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+        max_time: float | None = None,
+        scenario_overrides: Mapping[str, Any] | None = None,
+        *,
+        objective: str | ObjectiveConstants = "paper",
+        coupling: CouplingSettings | None = None,
+        sph_settings: Any | None = None,
+        control_period: float | None = None,
+    ) -> None:
+        entry = SCENARIOS[check_choice("scenario", scenario, SCENARIOS)]
+        if not entry.rover:
+            raise ParameterError(f"scenario={scenario!r} is not a rover scenario; use evaluate()")
+        self.scenario_name = scenario
+        self.spacing = check_range("spacing", spacing, 0.002, 0.1, unit="m")
+        self.arch = arch
+        self.gravity = tuple(float(g) for g in gravity)
+        if len(self.gravity) != 3 or not all(math.isfinite(g) for g in self.gravity):
+            raise ParameterError(f"gravity={gravity!r} must be 3 finite numbers [m/s^2]")
+        self.max_time = (
+            None
+            if max_time is None
+            else check_range("max_time", max_time, 0.0, 3600.0, lo_open=True, unit="s")
+        )
+        self.scenario_overrides = dict(scenario_overrides or {})
+        if isinstance(objective, str):
+            self.objective_preset = objective
+            self.constants = ObjectiveConstants.preset(objective)
+        else:
+            self.objective_preset, self.constants = "custom", objective
+        self.coupling = coupling or CouplingSettings()
+        self.sph_settings = sph_settings
+        self._control_period = control_period
+        self.soil = as_soil(soil)
+        self.scenario: RoverScenario = get_scenario(scenario, self.scenario_overrides, 0)
+        self._scenario_seed = 0
+        self.terrain: Any = None
+        self.rover: Any = None
+        self.coupler: Coupler | None = None
+        self._snapshot: Any = None
+        self._terrain_soil: Any = None
+        self._terrain_wheel: Any = None
+        self.status: str | None = None
+        self.wheel: Any = None
+        self.pid: PIDGains | None = None
+        self.seed = 0
+
+    # ------------------------------------------------------------------ construction
+    @property
+    def control_period(self) -> float:
+        """Driver / metric period [s]."""
+        return self._control_period or self.scenario.control_period_s
+
+    @property
+    def time_limit(self) -> float:
+        """Episode time limit [s]."""
+        return self.max_time if self.max_time is not None else self.scenario.max_time_s
+
+    def _start_pose(self) -> tuple[tuple[float, float, float], float]:
+        x, y = self.scenario.start_xy
+        z = self.scenario.soil_top_z + self.rover.ride_height() + START_GAP_M
+        return (x, y, z), self.scenario.start_yaw
+
+    def _build_rover(self, wheel: Any) -> None:
+        from rover_terrain_env.vehicle import Rover
+
+        dt = float(self.terrain.dt) / self.coupling.vehicle_substeps
+        self.rover = Rover(wheel=wheel, timestep=dt, ground="none", gravity=self.gravity)
+
+    def _build_terrain(self, wheel: Any) -> None:
+        from rover_terrain_env.terrain import CRMTerrain
+        from rover_terrain_env.vehicle import wheel_markers
+
+        kwargs = {"settings": self.sph_settings} if self.sph_settings is not None else {}
+        terrain = CRMTerrain(
+            soil=self.soil, spacing=self.spacing, gravity=self.gravity, arch=self.arch, **kwargs
+        )
+        self.scenario.build_terrain(terrain)
+        markers = wheel_markers(wheel, self.spacing)
+        bodies = [terrain.add_body(markers) for _ in range(4)]
+        size = self.scenario.active_domain_m
+        terrain.set_active_domain(size=(size, size, size) if size else None, delay=0.0)
+        self.terrain = terrain
+        self._build_rover(wheel)
+        self.coupler = Coupler(terrain, self.rover, bodies, self.coupling)
+        position, yaw = self._start_pose()
+        self.rover.reset(position=position, yaw=yaw)
+        self.coupler.send_states()
+        if self.scenario.settle_time_s > 0.0:
+            terrain.settle(self.scenario.settle_time_s)
+        self._snapshot = terrain.snapshot()
+        self._terrain_soil, self._terrain_wheel = self.soil, wheel
+
+    # ------------------------------------------------------------------ episode API
+    def reset(self, wheel: Any = None, pid: Any = None, seed: int = 0, soil: Any = None) -> None:
+        """Start a new episode with this design.
+
+        Args:
+            wheel: ``WheelDesign`` or dict (r_o, w_r, g_r, n_g, alpha_g); must lie in the
+                study's bounds. None: the default wheel.
+            pid: steering ``PIDGains`` or dict (missing keys from the scenario's default).
+            seed: recorded with the result; for the racetrack it also picks the track.
+            soil: soil parameters for this episode (dict or ``Soil``); None keeps the
+                current soil. A new soil rebuilds the terrain; a new wheel only its markers.
+        """
+        started = wallclock.perf_counter()
+        wheel, _ = self.design_from_options(wheel, None)
+        self.seed = int(seed)
+        if self.scenario_name == "racetrack" and self.seed != self._scenario_seed:
+            self.scenario = get_scenario(self.scenario_name, self.scenario_overrides, self.seed)
+            self._scenario_seed = self.seed
+            self.terrain = None
+        if soil is not None:
+            self.soil = as_soil(soil)
+        pid = as_pid(pid, self.scenario.default_pid)
+        if self.terrain is None or self.soil != self._terrain_soil:
+            self._build_terrain(wheel)
+        else:
+            from rover_terrain_env.vehicle import wheel_markers
+
+            self.terrain.restore(self._snapshot)
+            if wheel != self._terrain_wheel:
+                markers = wheel_markers(wheel, self.spacing)
+                for body in self.coupler.bodies:
+                    self.terrain.set_body_markers(body, markers)
+                self._terrain_wheel = wheel
+            if wheel != self.rover.wheel:
+                self._build_rover(wheel)
+                self.coupler.vehicle = self.rover
+        self.wheel, self.pid = wheel, pid
+        position, yaw = self._start_pose()
+        self.rover.reset(position=position, yaw=yaw)
+        self.coupler.send_states()
+        self.coupler.reset_counters()
+        self.path = self.scenario.path
+        self.follower = PathFollower(self.path, pid, self.scenario.follower)
+        self.metrics = EpisodeMetrics(
+            self.scenario.reference, self.scenario.path_length_m, self.constants
+        )
+        self.time = 0.0
+        self.status = None
+        self.command = DriverCommand(0.0, 0.0, 0.0)
+        self._next_control = 0.0
+        self._last_goal: tuple[float, float] | None = None
+        self._start_progress = self.follower.closest(np.array(position)).arc_length
+        self.progress_m = 0.0
+        self._trajectory: dict[str, list[float]] = {key: [] for key in TRAJECTORY_KEYS}
+        self._wall_s = wallclock.perf_counter() - started
+
+    @property
+    def weights(self) -> ObjectiveWeights:
+        """The scenario's default objective weights."""
+        return self.scenario.weights
+
+    @property
+    def steering_command(self) -> float:
+        """Steering command in [-1, 1] applied in the current control period."""
+        return self.command.steering
+
+    def design_from_options(self, wheel: Any = None, pid: Any = None) -> tuple[Any, PIDGains]:
+        """Validated (``WheelDesign``, ``PIDGains``) from designs, dicts (missing keys take the
+        defaults) or None; raises ``ParameterError`` naming the bad key and its range."""
+        design = as_wheel(wheel)
+        design.check_study_bounds()
+        return design, as_pid(pid, self.scenario.default_pid)
+
+    @property
+    def done(self) -> bool:
+        """True once the episode has ended (goal or failure)."""
+        return self.status is not None
+
+    def advance(
+        self,
+        duration: float,
+        steering: float | None = None,
+        steering_offset: float = 0.0,
+        throttle: float | None = None,
+    ) -> None:
+        """Simulate ``duration`` seconds (or until the episode ends).
+
+        Args:
+            duration: simulated time to advance [s].
+            steering: steering command in [-1, 1] replacing the follower's; None: follower.
+            steering_offset: added to the steering command (residual), then clamped.
+            throttle: throttle in [0, 1] replacing the follower's (brake 0); None: follower.
+        """
+        if self.rover is None:
+            raise ParameterError("call reset() before advance()")
+        check_range("duration", duration, 0.0, 3600.0, unit="s")
+        if self.done:
+            return
+        started = wallclock.perf_counter()
+        end = self.time + duration
+        eps = 1e-9
+        from rover_terrain_env.terrain import TerrainDivergenceError
+
+        while self.time < end - eps and not self.done:
+            if self.time >= self._next_control - eps:
+                self._control_update(steering, steering_offset, throttle)
+                self._next_control += self.control_period
+                if self.done:
+                    break
+            try:
+                self.coupler.advance()
+            except TerrainDivergenceError:
+                self.status = "diverged"
+            self.time += self.coupler.meta_step
+        self._wall_s += wallclock.perf_counter() - started
+
+    # ------------------------------------------------------------------ internals
+    def _control_update(
+        self, steering: float | None, offset: float, throttle: float | None
+    ) -> None:
+        chassis = self.rover.chassis_state()
+        t = self.time
+        if self._check_failure(chassis):
+            return
+        cmd = self.follower.advance(
+            t, self.control_period, chassis.position, chassis.quat, chassis.forward_speed
+        )
+        steer = cmd.steering if steering is None else float(steering)
+        steer = min(1.0, max(-1.0, steer + offset))
+        thr, brake = (
+            (cmd.throttle, cmd.brake)
+            if throttle is None
+            else (min(1.0, max(0.0, float(throttle))), 0.0)
+        )
+        self.command = DriverCommand(steer, thr, brake)
+        self.rover.set_controls(steering=steer, throttle=thr, brake=brake)
+        drawbar = self.scenario.drawbar
+        if drawbar is not None:
+            point = np.asarray(drawbar.attachment_body)
+            rotation = _rotation(chassis.quat)
+            self.rover.set_external_force(
+                point, drawbar.force(t, chassis.position + rotation @ point)
+            )
+        power = float(np.sum(self.rover.motor_power()))
+        self.metrics.add_sample(
+            t, chassis.position, (chassis.forward_speed, chassis.lateral_speed), power
+        )
+        self._record(t, chassis, power)
+        self.progress_m = self.follower.closest(chassis.position).arc_length - self._start_progress
+        self._check_goal(t, chassis.position)
+
+    def _record(self, t: float, chassis: Any, power: float) -> None:
+        values = (
+            t, chassis.position[0], chassis.position[1], chassis.position[2], chassis.yaw,
+            chassis.roll, chassis.pitch, chassis.forward_speed, chassis.lateral_speed,
+            self.command.steering, self.command.throttle, power, self.metrics.last_error_m,
+        )  # fmt: skip
+        for key, value in zip(TRAJECTORY_KEYS, values, strict=True):
+            self._trajectory[key].append(float(value))
+
+    def _check_goal(self, t: float, position: np.ndarray) -> None:
+        distance = self.scenario.goal_distance(position)
+        if distance <= 0.0:
+            finish = t
+            if self._last_goal is not None and self._last_goal[1] > 0.0:
+                t0, d0 = self._last_goal
+                finish = t0 + (t - t0) * d0 / (d0 - distance)
+            self.metrics.finish_time_s = finish
+            self.status = "ok"
+        self._last_goal = (t, distance)
+
+    def _check_failure(self, chassis: Any) -> bool:
+        t = self.time
+        status = None
+        state = np.concatenate([chassis.position, chassis.lin_vel, chassis.ang_vel, chassis.quat])
+        height = chassis.position[2] - self.scenario.soil_top_z
+        if not np.all(np.isfinite(state)):
+            status = "diverged"
+        elif _tilt(chassis.quat) > FLIP_TILT_RAD:
+            status = "flipped"
+        elif t > RUNAWAY_CHECK_START_S and (
+            np.linalg.norm(chassis.lin_vel) > RUNAWAY_SPEED_MPS
+            or np.max(np.abs(chassis.ang_vel)) > RUNAWAY_RATE_RADPS
+            or height > RUNAWAY_HEIGHT_M
+        ):
+            status = "diverged"
+        elif not self.scenario.on_terrain(self.rover.wheel_states()[0][:, :2]):
+            status = "left_terrain"
+        elif t > self.scenario.stuck_time_s and self.progress_m < self.scenario.stuck_progress_m:
+            status = "stuck"
+        elif t >= self.time_limit - 1e-9:
+            status = "timeout"
+        self.status = status
+        return status is not None
+
+    # ------------------------------------------------------------------ results
+    def result(
+        self, weights: ObjectiveWeights | None = None, record_trajectory: bool = False
+    ) -> EpisodeResult:
+        """The episode's metrics and objective (NaN unless the status is "ok")."""
+        weights = weights or self.scenario.weights
+        metrics = self.metrics
+        ok = self.status == "ok"
+        time_s = metrics.finish_time_s if ok and metrics.finish_time_s is not None else self.time
+        terms = metrics.terms(time_s)
+        timers = self.coupler.timers.to_dict()
+        return EpisodeResult(
+            scenario=self.scenario_name,
+            spacing=self.spacing,
+            wheel=self.wheel.to_dict(),
+            pid=self.pid.to_dict(),
+            seed=self.seed,
+            status=self.status or "running",
+            time_s=time_s,
+            rms_error_m=metrics.rms_error_m,
+            mean_power_w=metrics.mean_power_w,
+            side_slip_rms_rad=metrics.side_slip_rms_rad,
+            objective=composite(terms, weights) if ok else float("nan"),
+            objective_terms=terms,
+            weights=weights.to_dict(),
+            wall_s=self._wall_s,
+            sim_steps=self.coupler.sph_steps,
+            particles=int(self.terrain.num_soil),
+            timing=timers,
+            objective_preset=self.objective_preset,
+            soil=self.soil.to_dict(),
+            arch=arch_name(),
+            trajectory={k: list(v) for k, v in self._trajectory.items()}
+            if record_trajectory
+            else None,
+        )
+
+
+def _rotation(quat: np.ndarray) -> np.ndarray:
+    w, x, y, z = quat
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _tilt(quat: np.ndarray) -> float:
+    """Angle between the body z axis and world up [rad]."""
+    _, x, y, _ = quat
+    return math.acos(max(-1.0, min(1.0, 1 - 2 * (x * x + y * y))))
+
+
+def arch_name() -> str:
+    """The Taichi backend in use ("cpu", "cuda", ...)."""
+    from rover_terrain_env.terrain.runtime import active_arch
+
+    return active_arch() or "unknown"
+
+
+def progress_bar(total: float, enabled: bool) -> Any:
+    """A tqdm bar over ``total`` simulated seconds, shown only on a terminal when enabled."""
+    import sys
+
+    from tqdm import tqdm
+
+    show = enabled and sys.stderr.isatty()
+    bar_format = "{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]"
+    return tqdm(total=round(total, 3), disable=not show, leave=False, bar_format=bar_format)
+
+
+def evaluate(
+    wheel: Mapping[str, float] | Any = None,
+    pid: Mapping[str, float] | PIDGains | None = None,
+    scenario: str = "pull",
+    spacing: float = 0.02,
+    seed: int = 0,
+    *,
+    weights: ObjectiveWeights | None = None,
+    soil: Mapping[str, float] | None = None,
+    arch: str = "auto",
+    max_time: float | None = None,
+    record_trajectory: bool = False,
+    progress: bool = False,
+    scenario_overrides: Mapping[str, Any] | None = None,
+    objective: str = "paper",
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+) -> EpisodeResult:
+    """Run one episode of ``scenario`` with this design and return its result.
+
+    Physical failures come back as ``status``; bad input raises ``ParameterError``.
+    ``progress`` shows a tqdm bar of simulated time when stderr is a terminal.
+    The "single-wheel" scenario runs the rig (``pid`` and ``weights`` unused).
+    """
+    if scenario == "single-wheel":
+        from rover_terrain_env.scenarios.single_wheel_rig import run_single_wheel
+
+        return run_single_wheel(
+            wheel, spacing=spacing, seed=seed, soil=soil, arch=arch, overrides=scenario_overrides,
+            max_time=max_time, progress=progress, record_trajectory=record_trajectory,
+        )  # fmt: skip
+    started = wallclock.perf_counter()
+    episode = RoverEpisode(
+        scenario, spacing, arch, soil, gravity, max_time, scenario_overrides, objective=objective
+    )
+    episode.reset(wheel=wheel, pid=pid, seed=seed)
+    run_to_end(episode, progress)
+    result = episode.result(weights, record_trajectory)
+    result.wall_s = wallclock.perf_counter() - started
+    return result
+
+
+def run_to_end(episode: RoverEpisode, progress: bool = False, chunk: float = 0.05) -> None:
+    """Advance a reset ``episode`` until it ends, with an optional tqdm bar of simulated time."""
+    with progress_bar(episode.time_limit, progress) as bar:
+        while not episode.done:
+            before = episode.time
+            episode.advance(chunk)
+            bar.update(round(episode.time - before, 3))

@@ -1,0 +1,72 @@
+"""Adami-type extrapolation of velocity (no slip) and stress onto BCE markers (crm.md §4.2).
+
+Run before every force pass. For a marker w with soil neighbours f, W_wf = W(|r_w - r_f|):
+
+    v_w = 2 v_w,prescribed - sum_f v_f W_wf / sum_f W_wf
+    sigma_w = [sum_f sigma_f W_wf + sign (g - a_w) . sum_f rho_f (r_w - r_f) W_wf * I_diag]
+              / sum_f W_wf
+
+with sign = -1 (Adami-consistent, default) or +1 (paper-era). The prescribed velocity and
+acceleration are the rigid-body motion at a body marker and zero at a wall. A marker without
+soil neighbours gets zero velocity and stress.
+"""
+
+import taichi as ti
+
+from rover_terrain_env.terrain import params as par
+from rover_terrain_env.terrain.kernels import kernel_value
+from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6, vec6
+
+
+@ti.kernel
+def extrapolate_bce(
+    x: V3,
+    v: V3,
+    sig: V6,
+    rho: F1,
+    typ: B1,
+    src: I1,
+    n: ti.i32,
+    nbr_start: I1,
+    nbr: I1,
+    marker_vel: V3,
+    marker_acc: V3,
+    marker_offset: ti.i32,
+    prm: F1,
+    kind: ti.template(),
+):
+    h = prm[par.H]
+    support2 = (2.0 * h) ** 2
+    gravity = ti.math.vec3(prm[par.GX], prm[par.GY], prm[par.GZ])
+    for i in range(n):
+        t = ti.cast(typ[i], ti.i32)
+        if t != SOIL and t != ESCAPED:
+            xi = x[i]
+            w_sum = 0.0
+            v_sum = ti.math.vec3(0.0)
+            s_sum = vec6(0.0)
+            r_sum = ti.math.vec3(0.0)
+            for p in range(nbr_start[i], nbr_start[i + 1]):
+                j = nbr[p]
+                rij = xi - x[j]
+                r2 = rij.dot(rij)
+                if r2 < support2:
+                    w = kernel_value(ti.sqrt(r2), h, kind)
+                    w_sum += w
+                    v_sum += w * v[j]
+                    s_sum += w * sig[j]
+                    r_sum += (w * rho[j]) * rij
+            v_set = ti.math.vec3(0.0)
+            a_set = ti.math.vec3(0.0)
+            if t == BODY:
+                k = src[i] - marker_offset
+                v_set = marker_vel[k]
+                a_set = marker_acc[k]
+            if w_sum > 0.0:
+                hydro = prm[par.BCE_SIGN] * (gravity - a_set).dot(r_sum)
+                v[i] = 2.0 * v_set - v_sum / w_sum
+                sig[i] = (s_sum + hydro * vec6(1.0, 1.0, 1.0, 0.0, 0.0, 0.0)) / w_sum
+            else:
+                v[i] = ti.math.vec3(0.0)
+                sig[i] = vec6(0.0)
+            rho[i] = prm[par.RHO0]

@@ -1,0 +1,170 @@
+"""Time integration kernels: rigid-body markers, RK2 stages, divergence checks.
+
+Body state rows (``nb x 19`` float32, world frame): position [m] 0:3, quaternion (w, x, y, z)
+3:7, linear velocity [m/s] 7:10, angular velocity [rad/s] 10:13, linear acceleration [m/s^2]
+13:16, angular acceleration [rad/s^2] 16:19.
+"""
+
+import taichi as ti
+
+from rover_terrain_env.terrain import params as par
+from rover_terrain_env.terrain.rheology import return_map
+from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6
+
+BODY_STATE_WIDTH = 19
+
+BodyState = ti.types.ndarray(dtype=ti.f32, ndim=2)
+
+
+@ti.func
+def body_vec(state: ti.template(), b: ti.i32, col: ti.template()) -> ti.math.vec3:
+    return ti.math.vec3(state[b, col], state[b, col + 1], state[b, col + 2])
+
+
+@ti.func
+def rotation(state: ti.template(), b: ti.i32) -> ti.math.mat3:
+    q = ti.math.vec4(state[b, 3], state[b, 4], state[b, 5], state[b, 6]).normalized()
+    w, qx, qy, qz = q[0], q[1], q[2], q[3]
+    return ti.math.mat3(
+        [
+            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - w * qz), 2 * (qx * qz + w * qy)],
+            [2 * (qx * qy + w * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - w * qx)],
+            [2 * (qx * qz - w * qy), 2 * (qy * qz + w * qx), 1 - 2 * (qx * qx + qy * qy)],
+        ]
+    )
+
+
+@ti.kernel
+def place_markers(
+    local: V3, body: I1, m: ti.i32, state: BodyState, offset: ti.i32, x: V3, vel: V3, acc: V3
+):
+    """Rigid marker motion: x = p + R r, v = v_b + w x R r, a = a_b + al x R r + w x (w x R r)."""
+    for k in range(m):
+        b = body[k]
+        arm = rotation(state, b) @ local[k]
+        omega = body_vec(state, b, 10)
+        x[offset + k] = body_vec(state, b, 0) + arm
+        vel[k] = body_vec(state, b, 7) + omega.cross(arm)
+        acc[k] = (
+            body_vec(state, b, 13)
+            + body_vec(state, b, 16).cross(arm)
+            + omega.cross(omega.cross(arm))
+        )
+
+
+@ti.kernel
+def refresh_markers(typ: B1, src: I1, n: ti.i32, stored_x: V3, wx: V3):
+    """Copy the current marker positions into the working set (between rebuilds)."""
+    for s in range(n):
+        if typ[s] == BODY:
+            wx[s] = stored_x[src[s]]
+
+
+@ti.kernel
+def rk2_stage(
+    x: V3,
+    v: V3,
+    sig: V6,
+    rho: F1,
+    x0: V3,
+    v0: V3,
+    sig0: V6,
+    rho0: F1,
+    acc: V3,
+    dsig: V6,
+    drho: F1,
+    vs: V3,
+    fs: B1,
+    typ: B1,
+    act: B1,
+    n: ti.i32,
+    dt: ti.f32,
+    first: ti.i32,
+    reset_density: ti.i32,
+    prm: F1,
+):
+    """One explicit sub-step from the saved state y0: y = y0 + dt f(current).
+
+    Stage 1 (first = 1) saves y_n into y0 and steps dt/2; stage 2 steps the full dt from y_n
+    with the midpoint derivatives, the position with the midpoint velocity (RK2 midpoint).
+    """
+    for i in range(n):
+        if typ[i] == SOIL and act[i] == 1:
+            if first == 1:
+                x0[i] = x[i]
+                v0[i] = v[i]
+                sig0[i] = sig[i]
+                rho0[i] = rho[i]
+            x[i] = x0[i] + dt * (v[i] + vs[i])
+            v[i] = v0[i] + dt * acc[i]
+            trial = sig0[i] + dt * dsig[i]
+            sig[i] = return_map(trial, sig0[i], dt, ti.cast(fs[i], ti.i32), prm)
+            if reset_density == 1:
+                rho[i] = prm[par.RHO0]
+            else:
+                rho[i] = rho0[i] + dt * drho[i]
+
+
+@ti.func
+def is_finite(value: ti.f32) -> ti.i32:
+    exponent = ti.bit_cast(value, ti.i32) & 0x7F800000
+    return ti.cast(exponent != 0x7F800000, ti.i32)
+
+
+@ti.kernel
+def check_state(
+    x: V3,
+    v: V3,
+    typ: B1,
+    act: B1,
+    src: I1,
+    xr: V3,
+    n: ti.i32,
+    domain_lo: ti.math.vec3,
+    domain_hi: ti.math.vec3,
+    prm: F1,
+    counts: I1,
+    extremes: F1,
+):
+    """Count non-finite, too fast and escaped soil; escaped soil is frozen and marked.
+
+    counts: [non-finite, too fast, escaped, sample index of each]; extremes: [max speed,
+    max displacement of soil and body markers since the last neighbour rebuild].
+    """
+    limit = prm[par.SPEED_LIMIT]
+    for k in range(6):  # runs before the particle loop (separate task, same launch)
+        counts[k] = 0
+    for k in range(2):
+        extremes[k] = 0.0
+    for i in range(n):
+        if typ[i] == SOIL and act[i] == 1:
+            xi = x[i]
+            vi = v[i]
+            finite = 1
+            for d in ti.static(range(3)):
+                finite = finite & is_finite(xi[d]) & is_finite(vi[d])
+            if finite == 0:
+                ti.atomic_add(counts[0], 1)
+                counts[3] = src[i]
+            else:
+                speed = vi.norm()
+                ti.atomic_max(extremes[0], speed)
+                ti.atomic_max(extremes[1], (xi - xr[i]).norm())
+                if speed > limit:
+                    ti.atomic_add(counts[1], 1)
+                    counts[4] = src[i]
+                if not ((xi >= domain_lo).all() and (xi <= domain_hi).all()):
+                    ti.atomic_add(counts[2], 1)
+                    counts[5] = src[i]
+                    typ[i] = ti.cast(ESCAPED, ti.i8)
+                    v[i] = ti.math.vec3(0.0)
+        elif typ[i] == BODY:
+            ti.atomic_max(extremes[1], (x[i] - xr[i]).norm())
+
+
+@ti.kernel
+def damp_velocities(v: V3, typ: B1, act: B1, n: ti.i32, factor: ti.f32):
+    """Scale active soil velocities by ``factor`` (settling with velocity damping)."""
+    for i in range(n):
+        if typ[i] == SOIL and act[i] == 1:
+            v[i] *= factor

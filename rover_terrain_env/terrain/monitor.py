@@ -1,0 +1,68 @@
+"""Divergence detection after a step: non-finite state, runaway speed, soil out of the domain.
+
+:class:`DivergenceMonitor` runs :func:`~rover_terrain_env.terrain.integrate.check_state` on
+the working set and turns its counters into a message (what diverged, how many, one particle
+index) or None; the terrain adds the particle position and raises TerrainDivergenceError.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import taichi as ti
+
+from rover_terrain_env.terrain.integrate import check_state
+from rover_terrain_env.terrain.state import WorkingArrays
+
+
+class DivergenceMonitor:
+    """Counters of one check and the running count of escaped soil.
+
+    Args:
+        domain: (lo, hi) corners [m] outside which soil has left the domain.
+        speed_limit: speed bound [m/s]; max_escaped: escaped particles tolerated.
+    """
+
+    def __init__(
+        self, domain: tuple[np.ndarray, np.ndarray], speed_limit: float, max_escaped: float
+    ) -> None:
+        self.domain = domain
+        self.speed_limit = speed_limit
+        self.max_escaped = max_escaped
+        self.escaped = 0
+        self.max_displacement = 0.0
+        self._counts = ti.ndarray(dtype=ti.i32, shape=6)
+        self._extremes = ti.ndarray(dtype=ti.f32, shape=2)
+        self._lo, self._hi = (ti.math.vec3(*b.astype(np.float32)) for b in domain)
+
+    def check(self, work: WorkingArrays, n_work: int, prm: ti.Ndarray) -> tuple[str, int] | None:
+        """Run the check; return (what diverged, storage index of one such particle) or None.
+
+        Also records the largest displacement since the last neighbour rebuild [m].
+        """
+        w = work
+        check_state(
+            w.x, w.v, w.typ, w.act, w.src, w.xr, n_work, self._lo, self._hi, prm,
+            self._counts, self._extremes,
+        )  # fmt: skip
+        counts = self._counts.to_numpy()
+        extremes = self._extremes.to_numpy()
+        self.max_displacement = float(extremes[1])
+        if counts[0]:
+            return f"{counts[0]} soil particle(s) have non-finite position or velocity", int(
+                counts[3]
+            )
+        if counts[1]:
+            return (
+                f"{counts[1]} soil particle(s) faster than {self.speed_limit:.3g} m/s "
+                f"(max {extremes[0]:.3g} m/s)",
+                int(counts[4]),
+            )
+        self.escaped += int(counts[2])
+        if self.escaped > self.max_escaped:
+            lo, hi = self.domain
+            return (
+                f"{self.escaped} soil particle(s) left the domain "
+                f"{np.round(lo, 3).tolist()}..{np.round(hi, 3).tolist()} m",
+                int(counts[5]),
+            )
+        return None

@@ -1,0 +1,73 @@
+"""The float parameters that every physics kernel reads, packed into one ndarray.
+
+Kernels receive one ``prm`` array (float32) instead of a dozen scalars; the index names below
+say what each entry is (units in brackets). :func:`pack_parameters` fills it from a soil, the
+settings and the spacing.
+"""
+
+import math
+
+import numpy as np
+
+from rover_terrain_env.terrain.settings import SPHSettings
+from rover_terrain_env.terrain.soil import Soil
+
+H = 0  # smoothing length h [m]
+MASS = 1  # marker mass m [kg]
+RHO0 = 2  # reference density [kg/m^3]
+CS = 3  # sound speed c_s [m/s]
+ALPHA = 4  # artificial viscosity alpha [-]
+SHEAR = 5  # shear modulus G [Pa]
+BULK_RATE = 6  # modulus of the volumetric stress rate: K/3 (paper) or K (head) [Pa]
+MU_S = 7  # static friction [-]
+MU_2 = 8  # limiting friction [-]
+I0 = 9  # reference inertial number [-]
+GRAIN = 10  # grain diameter [m]
+COHESION = 11  # cohesion [Pa]
+TENSION_HEAD = 12  # 1: HEAD tension clamp, 0: paper-era cutoff
+GX, GY, GZ = 13, 14, 15  # gravity [m/s^2]
+BCE_SIGN = 16  # -1: Adami-consistent hydrostatic term, +1: paper-era
+XSPH_EPS = 17  # XSPH epsilon [-]
+PPST_PUSH = 18  # PPST push coefficient [-]
+PPST_PULL = 19  # PPST pull coefficient [-]
+PPST_SPACING = 20  # PPST fictitious spacing 1.241 d0 [m] (Hu et al. 2021, crm.md §2.9)
+FS_THRESHOLD = 21  # free-surface threshold of the chosen test [-]
+SPEED_LIMIT = 22  # divergence speed bound [m/s]
+COUNT = 23
+
+PPST_SPACING_FACTOR = 1.241  # fictitious spacing over d0 (crm.md §2.9)
+
+
+def pack_parameters(
+    soil: Soil, settings: SPHSettings, spacing: float, mass: float, gravity: np.ndarray
+) -> np.ndarray:
+    """Return the ``COUNT`` float32 parameters for the kernels."""
+    prm = np.zeros(COUNT, dtype=np.float32)
+    prm[H] = settings.h_factor * spacing
+    prm[MASS] = mass
+    prm[RHO0] = soil.rho
+    prm[CS] = soil.sound_speed
+    prm[ALPHA] = settings.viscosity_alpha
+    prm[SHEAR] = soil.shear_modulus
+    prm[BULK_RATE] = soil.bulk_modulus / (3.0 if settings.bulk_rate == "paper" else 1.0)
+    prm[MU_S] = soil.mu_s
+    prm[MU_2] = soil.mu_2
+    prm[I0] = soil.I0
+    prm[GRAIN] = soil.grain_diameter
+    prm[COHESION] = soil.cohesion
+    prm[TENSION_HEAD] = 1.0 if settings.tension_cutoff == "head" else 0.0
+    prm[GX : GZ + 1] = gravity
+    prm[BCE_SIGN] = -1.0 if settings.bce_stress_sign == "adami" else 1.0
+    prm[XSPH_EPS] = settings.xsph_eps
+    prm[PPST_PUSH] = settings.ppst_push
+    prm[PPST_PULL] = settings.ppst_pull
+    prm[PPST_SPACING] = PPST_SPACING_FACTOR * spacing
+    prm[FS_THRESHOLD] = (
+        settings.kernel_sum_threshold
+        if settings.free_surface == "kernel_sum"
+        else settings.divergence_threshold
+    )
+    prm[SPEED_LIMIT] = settings.speed_limit_factor * soil.sound_speed
+    if not math.isfinite(float(prm.sum())):
+        raise ValueError("non-finite solver parameter")
+    return prm

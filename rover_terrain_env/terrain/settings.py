@@ -1,0 +1,151 @@
+"""Numerical settings of the SPH solver, with the paper-era / HEAD formula variants.
+
+Every default names its source. "paper" refers to the settings of the co-design paper's public
+code (reference wheelopt-code.md §4) and the paper-era Chrono::CRM formulas (crm.md §0.1);
+"HEAD" to current Project Chrono. Where the two differ the choice is an option here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from rover_terrain_env.validation import (
+    check_choice,
+    check_int_range,
+    check_known_keys,
+    check_range,
+)
+
+KERNELS = ("wendland", "cubic")
+VISCOSITY = ("bilateral", "unilateral")
+SHIFTING = ("ppst_xsph", "xsph", "ppst", "none")
+FREE_SURFACE = ("kernel_sum", "divergence", "none")
+FORMULA_ERAS = ("paper", "head")
+BCE_SIGNS = ("adami", "paper")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SPHSettings:
+    """How the CRM equations are discretised and integrated.
+
+    Attributes:
+        kernel: "wendland" (Wendland C2, the paper's choice) or "cubic" (cubic spline, the
+            Chrono library default); support radius 2h for both (crm.md §1.3).
+        h_factor: smoothing length over spacing, h = h_factor * d0 [-]; 1.2 (paper and Chrono
+            default, crm.md §1.2). Range [1.0, 1.5]: 3 BCE layers need h_factor <= 1.5 (§4.1).
+        viscosity: "bilateral" (recommended for CRM, the paper's) or "unilateral" Monaghan
+            artificial viscosity (crm.md §2.3).
+        viscosity_alpha: alpha of the artificial viscosity [-]; 0.2 (paper code).
+        shifting: particle shifting added to the position update only (crm.md §2.9);
+            "ppst_xsph" is the paper's.
+        xsph_eps: XSPH epsilon [-]; 0.5 (paper code).
+        ppst_push, ppst_pull: PPST push / pull coefficients [-]; 3.0 / 1.0 (paper code).
+        free_surface: free-surface test; flagged particles carry zero stress (crm.md §2.8).
+            "kernel_sum" (paper-era: sum_j W_ij V0 below ``kernel_sum_threshold``),
+            "divergence" (HEAD: div r below ``divergence_threshold``) or "none".
+        kernel_sum_threshold: paper-era free-surface limit [-]; 0.8 (paper code).
+        divergence_threshold: HEAD free-surface limit [-]; 2.0 (Chrono default).
+        bulk_rate: volumetric part of the Jaumann stress rate: "paper" K tr(D)/3 (paper-era
+            code, used for the paper's results) or "head" K tr(D) (hypoelastic exact).
+        tension_cutoff: "paper": if p_trial < -c/mu_s the stress is zeroed; "head": p_trial is
+            clamped at 0 and tau_max = mu p + c kept (crm.md §2.7 step 5).
+        bce_stress_sign: sign of the hydrostatic term of the Adami stress extrapolation:
+            "adami" (the sign consistent with Adami et al. 2012 and Chrono >= 10.0, default:
+            the paper-era "+" is a sign slip that makes wall pressure *lower* than the soil's)
+            or "paper" (the paper-era "+", kept for reproduction).
+        density_reset: reset the density to rho after every stress update (both RK2
+            stages), as Chrono does for mu(I) (crm.md §2.1): the density stays uniform and the
+            pair sums use constants. False integrates the continuity equation and uses
+            rho_i, rho_j and V_j = m / rho_j in the sums (HEAD "density as a state").
+        cfl_factor: fixed step dt = cfl_factor * h / c_s [-]; 0.4 (INTERFACES.md; demos use
+            0.28-0.5, crm.md §3.3).
+        time_step: fixed dt [s] overriding the CFL rule; None uses the rule.
+        variable_time_step: recompute dt after every step from the CFL rule of Chrono HEAD,
+            dt = variable_cfl * min_i min(h / (c_s + max_j |h mu_ij|), sqrt(h / |a_i|)),
+            capped at the fixed dt (crm.md §3.2).
+        variable_cfl: the factor of the variable rule [-]; 0.3 (Chrono HEAD).
+        rebuild_interval: neighbour lists are rebuilt every k steps [-]; 1 (Chrono default;
+            the paper code used 10). Lists built with a skin are also rebuilt early when any
+            particle has moved more than half the skin, so they never miss a pair.
+        neighbor_skin: extra search radius used when rebuild_interval > 1, as a fraction of h.
+        active_margin: extended active box = active box inflated by this many h on every side
+            [-]; 4 (2 * support radius / h, crm.md §6).
+        speed_limit_factor: a soil particle faster than this times c_s counts as divergence.
+        domain_margin: soil farther than this outside the initial bounding box of all
+            particles has left the domain [m]; 0.5.
+        max_escaped_fraction: more than this fraction of soil particles outside the domain
+            raises TerrainDivergenceError [-]; 0.01.
+        check_interval: run the divergence check every this many steps [-]; 1.
+    """
+
+    kernel: str = "wendland"
+    h_factor: float = 1.2
+    viscosity: str = "bilateral"
+    viscosity_alpha: float = 0.2
+    shifting: str = "ppst_xsph"
+    xsph_eps: float = 0.5
+    ppst_push: float = 3.0
+    ppst_pull: float = 1.0
+    free_surface: str = "kernel_sum"
+    kernel_sum_threshold: float = 0.8
+    divergence_threshold: float = 2.0
+    bulk_rate: str = "paper"
+    tension_cutoff: str = "paper"
+    bce_stress_sign: str = "adami"
+    density_reset: bool = True
+    cfl_factor: float = 0.4
+    time_step: float | None = None
+    variable_time_step: bool = False
+    variable_cfl: float = 0.3
+    rebuild_interval: int = 1
+    neighbor_skin: float = 0.15
+    active_margin: float = 4.0
+    speed_limit_factor: float = 1.0
+    domain_margin: float = 0.5
+    max_escaped_fraction: float = 0.01
+    check_interval: int = 1
+
+    def __post_init__(self) -> None:
+        check_choice("settings.kernel", self.kernel, KERNELS)
+        check_range("settings.h_factor", self.h_factor, 1.0, 1.5)
+        check_choice("settings.viscosity", self.viscosity, VISCOSITY)
+        check_range("settings.viscosity_alpha", self.viscosity_alpha, 0.0, 10.0)
+        check_choice("settings.shifting", self.shifting, SHIFTING)
+        check_range("settings.xsph_eps", self.xsph_eps, 0.0, 1.0)
+        check_range("settings.ppst_push", self.ppst_push, 0.0, 100.0)
+        check_range("settings.ppst_pull", self.ppst_pull, 0.0, 100.0)
+        check_choice("settings.free_surface", self.free_surface, FREE_SURFACE)
+        check_range("settings.kernel_sum_threshold", self.kernel_sum_threshold, 0.0, 1.0)
+        check_range("settings.divergence_threshold", self.divergence_threshold, 0.0, 3.0)
+        check_choice("settings.bulk_rate", self.bulk_rate, FORMULA_ERAS)
+        check_choice("settings.tension_cutoff", self.tension_cutoff, FORMULA_ERAS)
+        check_choice("settings.bce_stress_sign", self.bce_stress_sign, BCE_SIGNS)
+        check_range("settings.cfl_factor", self.cfl_factor, 0.0, 1.0, lo_open=True)
+        if self.time_step is not None:
+            check_range("settings.time_step", self.time_step, 0.0, 1.0, lo_open=True, unit="s")
+        check_range("settings.variable_cfl", self.variable_cfl, 0.0, 1.0, lo_open=True)
+        check_int_range("settings.rebuild_interval", self.rebuild_interval, 1, 100)
+        check_range("settings.neighbor_skin", self.neighbor_skin, 0.0, 1.0)
+        check_range("settings.active_margin", self.active_margin, 2.0, 10.0)
+        check_range(
+            "settings.speed_limit_factor", self.speed_limit_factor, 0.0, 100.0, lo_open=True
+        )
+        check_range("settings.domain_margin", self.domain_margin, 0.0, 100.0, unit="m")
+        check_range("settings.max_escaped_fraction", self.max_escaped_fraction, 0.0, 1.0)
+        check_int_range("settings.check_interval", self.check_interval, 1, 10000)
+
+    @property
+    def skin(self) -> float:
+        """Neighbour-list skin as a fraction of h: 0 when lists are rebuilt every step."""
+        return self.neighbor_skin if self.rebuild_interval > 1 else 0.0
+
+    def to_dict(self) -> dict[str, object]:
+        """The settings as a plain dict (JSON-able)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, object]) -> SPHSettings:
+        """Build from a dict; unknown keys raise ParameterError."""
+        check_known_keys("settings", values, [f.name for f in dataclasses.fields(cls)])
+        return cls(**values)

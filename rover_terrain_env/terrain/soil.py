@@ -1,0 +1,76 @@
+"""Granular soil parameters of the CRM mu(I) model and the moduli derived from them."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from rover_terrain_env.validation import ParameterError, check_known_keys, check_range
+
+
+@dataclass(frozen=True, kw_only=True)
+class Soil:
+    """Material of the continuum granular soil (CRM, mu(I) rheology).
+
+    Defaults are the paper's sine-test soil (reference wheelopt-code.md §4: rho 1700, E 1e6,
+    nu 0.3, I0 0.04, d 0.005, c 0, mu_s = mu_2 = 0.6).
+
+    Attributes:
+        rho: bulk density [kg/m^3], in (0, 2e4].
+        mu_s: static friction coefficient of mu(I) [-] (about tan of the friction angle).
+        mu_2: limiting friction coefficient at large inertial number [-], >= mu_s.
+        cohesion: cohesion c added to the yield limit tau_max = mu p + c [Pa], >= 0.
+        E: Young's modulus of the hypoelastic law [Pa], > 0 (CRM uses 1e6-2e6 on purpose).
+        nu: Poisson ratio [-], in (-1, 0.5).
+        I0: reference inertial number of mu(I) [-], > 0.
+        grain_diameter: grain diameter d in the inertial number [m], > 0.
+    """
+
+    rho: float = 1700.0
+    mu_s: float = 0.6
+    mu_2: float = 0.6
+    cohesion: float = 0.0
+    E: float = 1.0e6
+    nu: float = 0.3
+    I0: float = 0.04
+    grain_diameter: float = 0.005
+
+    def __post_init__(self) -> None:
+        check_range("soil.rho", self.rho, 0.0, 2.0e4, lo_open=True, unit="kg/m^3")
+        check_range("soil.mu_s", self.mu_s, 0.0, 10.0)
+        check_range("soil.mu_2", self.mu_2, 0.0, 10.0)
+        if self.mu_2 < self.mu_s:
+            raise ParameterError(
+                f"soil.mu_2={self.mu_2!r} is out of range; allowed range [mu_s={self.mu_s:g}, 10]"
+            )
+        check_range("soil.cohesion", self.cohesion, 0.0, 1.0e9, unit="Pa")
+        check_range("soil.E", self.E, 0.0, 1.0e12, lo_open=True, unit="Pa")
+        check_range("soil.nu", self.nu, -1.0, 0.5, lo_open=True, hi_open=True)
+        check_range("soil.I0", self.I0, 0.0, 10.0, lo_open=True)
+        check_range("soil.grain_diameter", self.grain_diameter, 0.0, 1.0, lo_open=True, unit="m")
+
+    @property
+    def bulk_modulus(self) -> float:
+        """K = E / (3 (1 - 2 nu)) [Pa]."""
+        return self.E / (3.0 * (1.0 - 2.0 * self.nu))
+
+    @property
+    def shear_modulus(self) -> float:
+        """G = E / (2 (1 + nu)) [Pa]."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+    @property
+    def sound_speed(self) -> float:
+        """c_s = sqrt(K / rho) [m/s], the CRM convention (crm.md §2.3, §3.2)."""
+        return math.sqrt(self.bulk_modulus / self.rho)
+
+    def to_dict(self) -> dict[str, float]:
+        """The parameters as a plain dict (JSON-able)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, float]) -> Soil:
+        """Build from a dict; unknown keys raise ParameterError."""
+        check_known_keys("soil", values, [f.name for f in dataclasses.fields(cls)])
+        return cls(**{k: float(v) for k, v in values.items()})

@@ -1,0 +1,142 @@
+"""Particle arrays of the terrain, as Taichi ndarrays that grow but never recompile kernels.
+
+Two sets of per-particle arrays are kept:
+
+* :class:`StorageArrays` holds every particle in insertion order ``[soil | walls | markers]``;
+  it is the canonical state (what ``positions()`` returns, what snapshots copy).
+* :class:`WorkingArrays` holds the extended-active particles, sorted by grid cell for memory
+  locality, plus the RK2 stage copies, the time derivatives and the CSR neighbour list. Only
+  these are searched and integrated; results are scattered back to storage on demand.
+
+Rigid-body markers additionally have :class:`MarkerArrays` (body-frame offset, prescribed
+velocity and acceleration). Stress is the symmetric Cauchy stress, tension positive, stored as
+6-vectors ``(xx, yy, zz, xy, xz, yz)`` [Pa]. All floats are float32.
+"""
+
+import taichi as ti
+
+#: particle type codes
+SOIL = 0
+WALL = 1
+BODY = 2
+ESCAPED = 3
+
+vec6 = ti.types.vector(6, ti.f32)
+
+GROWTH = 1.25  # capacity growth factor for reallocations [-]
+
+
+def _vec(n: int, dim: int) -> ti.Ndarray:
+    return ti.ndarray(dtype=ti.types.vector(dim, ti.f32), shape=max(n, 1))
+
+
+def _scalar(n: int, dtype) -> ti.Ndarray:
+    return ti.ndarray(dtype=dtype, shape=max(n, 1))
+
+
+def nbytes(arrays: dict[str, ti.Ndarray]) -> int:
+    """Total bytes held by a dict of ndarrays."""
+    return sum(arr._get_element_size() * arr._get_nelement() for arr in arrays.values())
+
+
+class StorageArrays:
+    """Canonical state of ``n`` particles (insertion order).
+
+    x: ``n x 3`` positions [m]; v: ``n x 3`` velocities [m/s]; sig: ``n x 6`` stress [Pa];
+    rho: ``n`` density [kg/m^3]; typ: ``n`` type code; act: ``n`` active flag (1/0);
+    key, rank: ``n`` cell key and in-cell rank of the last sort (scratch).
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.x = _vec(n, 3)
+        self.v = _vec(n, 3)
+        self.sig = _vec(n, 6)
+        self.rho = _scalar(n, ti.f32)
+        self.typ = _scalar(n, ti.i8)
+        self.act = _scalar(n, ti.i8)
+        self.key = _scalar(n, ti.i32)
+        self.rank = _scalar(n, ti.i32)
+
+    def arrays(self) -> dict[str, ti.Ndarray]:
+        return {k: getattr(self, k) for k in ("x", "v", "sig", "rho", "typ", "act", "key", "rank")}
+
+
+class MarkerArrays:
+    """Rigid-body markers, ``m`` of them, stored after soil and walls.
+
+    local: ``m x 3`` offsets in the body frame [m]; body: ``m`` body id; vel, acc: ``m x 3``
+    prescribed rigid velocity [m/s] and acceleration [m/s^2] in the world frame.
+    """
+
+    def __init__(self, m: int) -> None:
+        self.m = m
+        self.local = _vec(m, 3)
+        self.body = _scalar(m, ti.i32)
+        self.vel = _vec(m, 3)
+        self.acc = _vec(m, 3)
+
+    def arrays(self) -> dict[str, ti.Ndarray]:
+        return {k: getattr(self, k) for k in ("local", "body", "vel", "acc")}
+
+
+class WorkingArrays:
+    """Sorted extended-active particles with room for ``capacity`` of them.
+
+    Same meaning as storage for x, v, sig, rho, typ, act; x0, v0, sig0, rho0 are the state at
+    the start of the RK2 step; acc [m/s^2], dsig [Pa/s], drho [kg/m^3/s] the time derivatives;
+    vs the shifting velocity [m/s]; fs the free-surface flag; src the storage index; xr the
+    position at the last neighbour rebuild [m]; nbr_start (``capacity + 1``) and nbr the CSR
+    neighbour list.
+    """
+
+    def __init__(self, capacity: int, pair_capacity: int) -> None:
+        self.capacity = capacity
+        n = capacity
+        self.x, self.v, self.x0, self.v0 = (_vec(n, 3) for _ in range(4))
+        self.sig, self.sig0, self.dsig = (_vec(n, 6) for _ in range(3))
+        self.rho, self.rho0, self.drho = (_scalar(n, ti.f32) for _ in range(3))
+        self.acc, self.vs, self.xr = (_vec(n, 3) for _ in range(3))
+        self.typ, self.act, self.fs = (_scalar(n, ti.i8) for _ in range(3))
+        self.src = _scalar(n, ti.i32)
+        self.nbr_start = _scalar(n + 1, ti.i32)
+        self.pair_capacity = pair_capacity
+        self.nbr = _scalar(pair_capacity, ti.i32)
+
+    def grow_pairs(self, pairs: int) -> None:
+        """Make room for at least ``pairs`` neighbour entries."""
+        if pairs > self.pair_capacity:
+            self.pair_capacity = int(pairs * GROWTH) + 1
+            self.nbr = _scalar(self.pair_capacity, ti.i32)
+
+    def arrays(self) -> dict[str, ti.Ndarray]:
+        names = (
+            "x",
+            "v",
+            "x0",
+            "v0",
+            "sig",
+            "sig0",
+            "dsig",
+            "rho",
+            "rho0",
+            "drho",
+            "acc",
+            "vs",
+            "xr",
+            "typ",
+            "act",
+            "fs",
+            "src",
+            "nbr_start",
+            "nbr",
+        )
+        return {k: getattr(self, k) for k in names}
+
+
+# Kernel argument annotations for the arrays above.
+V3 = ti.types.ndarray(dtype=ti.math.vec3, ndim=1)
+V6 = ti.types.ndarray(dtype=vec6, ndim=1)
+F1 = ti.types.ndarray(dtype=ti.f32, ndim=1)
+I1 = ti.types.ndarray(dtype=ti.i32, ndim=1)
+B1 = ti.types.ndarray(dtype=ti.i8, ndim=1)

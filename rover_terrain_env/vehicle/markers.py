@@ -1,0 +1,106 @@
+"""BCE marker cloud of a wheel: how the CRM terrain sees the wheel.
+
+Frame: origin at the wheel centre, axle along +y; azimuth theta is measured in the x-z plane
+from +x, radial direction e_r = (cos theta, 0, sin theta). Shapes: m markers -> (m, 3) [m].
+
+Construction (after the paper's generator, ``wheelopt-code.md`` §2.2-2.3, with spacing d0):
+
+* Rim shell: cylindrical layers at radii R, R - d0, R - 2 d0, ... (outermost on the surface R,
+  layers inward). As many layers as the shell thickness holds (``int(t/d0) + 1``: 5 at the
+  paper's 5 mm), but at least :data:`MIN_BCE_LAYERS` = 3 so the SPH kernel (support 2h =
+  2.4 d0) always sees a full boundary, as far as the radius stays positive. Axially the
+  layer spans [-W/2, W/2] with its end rows on the rim sides; azimuthally each layer has
+  round(2 pi r / d0) markers, so the arc spacing is ~d0 on every layer.
+* Grousers: plates parallel to the axle at azimuths 2 pi k / n_g. Height layers from the tip
+  (R + g_h, on the surface) inward in steps of d0, down to R + d0/2 (the rim's outer layer
+  carries the foot). Across the thickness ``int(t_g/d0) + 1`` rows centred on the mid-plane
+  (3 rows at -5, 0, +5 mm in the paper). The fan angle is realised as in the paper's code: at
+  height h above the rim the plate spans y in [-(W/2 + h cot alpha_g), W/2 + h cot alpha_g].
+  Rows along y are spread evenly over that span (symmetric, unlike the paper's truncation).
+
+Deviation from the paper's code, on purpose: the paper drops grousers shorter than 2 d0 (at
+d0 = 5 mm, anything under 1 cm). Here a grouser keeps its tip layer as long as it is at least
+d0/2 tall, so coarse-fidelity runs still feel the grousers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rover_terrain_env.validation import check_range
+from rover_terrain_env.vehicle.wheel import WheelDesign
+
+#: Minimum BCE depth in marker layers (SPH kernel support 2h = 2.4 d0 < 3 d0).
+MIN_BCE_LAYERS = 3
+
+
+def _even_rows(half_extent: float, spacing: float) -> np.ndarray:
+    """Evenly spread coordinates on [-half, half], step <= ~spacing, both ends included."""
+    count = max(round(2.0 * half_extent / spacing), 0) + 1
+    return np.linspace(-half_extent, half_extent, count) if count > 1 else np.zeros(1)
+
+
+def rim_layer_radii(wheel: WheelDesign, spacing: float) -> np.ndarray:
+    """Radii of the rim shell's marker layers [m], outermost (R) first."""
+    count = max(int(wheel.shell_thickness / spacing + 1e-9) + 1, MIN_BCE_LAYERS)
+    radii = wheel.rim_radius - spacing * np.arange(count)
+    return radii[radii > 0.25 * spacing]
+
+
+def grouser_layer_heights(wheel: WheelDesign, spacing: float) -> np.ndarray:
+    """Heights above the rim of the grouser marker layers [m], tip first (empty if none)."""
+    if not wheel.has_grousers:
+        return np.zeros(0)
+    heights = wheel.grouser_height - spacing * np.arange(int(wheel.grouser_height / spacing) + 1)
+    return heights[heights >= 0.5 * spacing - 1e-12]
+
+
+def _rim_markers(wheel: WheelDesign, spacing: float) -> np.ndarray:
+    rows_y = _even_rows(0.5 * wheel.width, spacing)
+    blocks = []
+    for radius in rim_layer_radii(wheel, spacing):
+        count = max(round(2.0 * math.pi * radius / spacing), 3)
+        theta = np.arange(count) * (2.0 * math.pi / count)
+        ring = np.stack([radius * np.cos(theta), radius * np.sin(theta)], axis=1)
+        block = np.empty((count * rows_y.size, 3))
+        block[:, 0] = np.repeat(ring[:, 0], rows_y.size)
+        block[:, 1] = np.tile(rows_y, count)
+        block[:, 2] = np.repeat(ring[:, 1], rows_y.size)
+        blocks.append(block)
+    return np.concatenate(blocks, axis=0)
+
+
+def _grouser_plate(wheel: WheelDesign, spacing: float) -> np.ndarray:
+    """Markers of one grouser at azimuth 0, as (u, s, y): radial, tangential, axial [m]."""
+    offsets = _even_rows(0.5 * wheel.grouser_thickness, spacing)
+    rows = []
+    for height in grouser_layer_heights(wheel, spacing):
+        ys = _even_rows(wheel.grouser_half_width_at(height), spacing)
+        u = wheel.rim_radius + height
+        for s in offsets:
+            rows.append(np.stack([np.full(ys.size, u), np.full(ys.size, s), ys], axis=1))
+    return np.concatenate(rows, axis=0) if rows else np.zeros((0, 3))
+
+
+def wheel_markers(wheel: WheelDesign, spacing: float) -> np.ndarray:
+    """BCE marker positions of ``wheel`` at marker spacing ``spacing`` (d0) [m].
+
+    Args:
+        wheel: the design.
+        spacing: marker spacing d0 [m] (the terrain's particle spacing), > 0.
+
+    Returns:
+        ``m x 3`` float64 marker positions in the wheel frame (origin at the centre, axle +y).
+    """
+    spacing = check_range("spacing", spacing, 0.0, wheel.r_o, lo_open=True, unit="m")
+    parts = [_rim_markers(wheel, spacing)]
+    plate = _grouser_plate(wheel, spacing)
+    for theta in wheel.grouser_azimuths():
+        cos_t, sin_t = math.cos(theta), math.sin(theta)
+        # e_r = (cos, 0, sin), e_t = (-sin, 0, cos): p = u e_r + s e_t + y e_y
+        x = plate[:, 0] * cos_t - plate[:, 1] * sin_t
+        z = plate[:, 0] * sin_t + plate[:, 1] * cos_t
+        parts.append(np.stack([x, plate[:, 2], z], axis=1))
+    return np.concatenate(parts, axis=0)

@@ -1,0 +1,115 @@
+"""Evaluation pools: process pool (spawn), lost-worker retries, errors, and a Dask campaign."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+import os
+from concurrent.futures.process import BrokenProcessPool
+
+import pytest
+
+from optim.bo import BOSettings
+from optim.executors import EvaluationPool, InlineExecutor, evaluate_design, open_pool
+from optim.objectives import AnalyticObjective
+from optim.store import TrialStore
+from optim.studies import run_study
+from rover_terrain_env.validation import ParameterError
+
+OPTIMUM = {"r_o": 0.09, "w_r": 1.0}
+DESIGN = {"r_o": 0.1, "w_r": 1.0, "g_r": 0.15, "n_g": 8, "alpha_g": 90.0,
+          "kp": 5.5, "ki": 0.0, "kd": 1.0}  # fmt: skip
+#: J of DESIGN under OPTIMUM: 10 * ((0.1 - 0.09) / 0.09)^2
+EXPECTED = 10 * (0.01 / 0.09) ** 2
+
+
+def _drain(pool: EvaluationPool) -> dict:
+    results = {}
+    while pool.in_flight:
+        results.update(pool.wait(timeout=120))
+    return results
+
+
+def _pid_of_worker(design):
+    return {"status": "ok", "objective": float(os.getpid())}
+
+
+def test_process_pool_runs_in_spawned_workers():
+    with open_pool("process", 2) as pool:
+        pool.submit(1, AnalyticObjective(OPTIMUM), DESIGN)
+        pool.submit(2, _pid_of_worker, DESIGN)
+        results = _drain(pool)
+    assert results[1].status == "ok"
+    assert results[1].objective == pytest.approx(EXPECTED)
+    assert results[1].metrics["time_s"] == pytest.approx(1 + EXPECTED)
+    assert results[1].sim_wall_s >= 0
+    assert results[2].objective != os.getpid()
+
+
+def test_an_evaluation_lost_with_its_worker_is_retried(tmp_path):
+    """The objective kills its worker process on the first call; the pool rebuilds itself and
+    evaluates the design again."""
+    marker = tmp_path / "crashed"
+    with open_pool("process", 1) as pool:
+        pool.submit(7, AnalyticObjective(OPTIMUM, crash_once_file=str(marker)), DESIGN)
+        results = _drain(pool)
+        assert pool.retried == 1
+    assert marker.exists()
+    assert results[7].status == "ok"
+    assert results[7].objective == pytest.approx(EXPECTED)
+
+
+class _LosingExecutor(InlineExecutor):
+    """Every submission dies with its (pretend) worker, as a crashed process pool reports."""
+
+    def submit(self, fn, /, *args, **kwargs) -> cf.Future:
+        future: cf.Future = cf.Future()
+        future.set_exception(BrokenProcessPool("worker died"))
+        return future
+
+
+def test_retries_are_bounded():
+    pool = EvaluationPool(_LosingExecutor, 1, max_retries=2)
+    pool.submit(3, AnalyticObjective(OPTIMUM), DESIGN)
+    results = _drain(pool)
+    assert results[3].status == "worker_lost" and "3 times" in results[3].reason
+    assert pool.retried == 2
+
+
+def test_objective_exceptions_and_failures_become_results():
+    def broken(design):
+        raise RuntimeError("mesh generation failed")
+
+    outcome = evaluate_design(broken, DESIGN)
+    assert outcome.status == "error" and "mesh generation failed" in outcome.reason
+    assert math.isnan(outcome.objective)
+    flipped = evaluate_design(AnalyticObjective(OPTIMUM, fail_below={"r_o": 0.2}), DESIGN)
+    assert flipped.status == "flipped" and math.isnan(flipped.objective)
+    assert flipped.reason == "flipped"
+
+
+def test_bad_backend_or_workers_raise_parameter_errors():
+    with pytest.raises(ParameterError, match="executor"):
+        open_pool("mpi", 1)
+    with pytest.raises(ParameterError, match="workers"):
+        open_pool("inline", 0)
+
+
+def test_dask_local_cluster_campaign(tmp_path):
+    """A short pull campaign on a two-worker (threaded) Dask LocalCluster: every trial is
+    stored, finished, and the BO phase ran with pending points."""
+    pytest.importorskip("distributed")
+    settings = BOSettings(num_restarts=2, raw_samples=32, mc_samples=32, maxiter=30)
+    with (
+        TrialStore(tmp_path / "dask.db") as store,
+        open_pool("dask", 2, dask_processes=False) as pool,
+    ):
+        (result,) = run_study(
+            "pull", store, pool, objectives=lambda s, w: AnalyticObjective(OPTIMUM),
+            budgets=[10], sobols=[6], settings=settings, progress=False,
+        )  # fmt: skip
+        frame = store.frame("pull", 1)
+    assert sorted(frame["trial_index"]) == list(range(10))
+    assert set(frame["status"]) == {"ok"}
+    assert (frame["kind"] == "bo").sum() == 4
+    assert result.best_objective == frame["objective"].min()

@@ -1,0 +1,68 @@
+"""``rover-crm optimize`` and ``rover-crm report``: bad input exits 2 with one line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from optim.store import TrialStore
+from rover_terrain_env.cli import main
+
+BASE = ["optimize", "--study", "pull", "--budget", "2", "--sobol", "2"]
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (["--study", "sideways"], "--study='sideways'"),
+        (["--budget", "0"], "--budget"),
+        (["--budget", "10,20,30"], "--budget"),
+        (["--sobol", "many"], "--sobol"),
+        (["--spacing", "5"], "spacing"),
+        (["--workers", "0"], "--workers"),
+        (["--workers", "two"], "--workers"),
+        (["--seed", "-1"], "--seed"),
+        (["--executor", "slurm"], "--executor"),
+        (["--bo", "slow"], "--bo"),
+        (["--failure-rule", "penalty"], "--failure-rule"),
+        (["--arch", "tpu"], "--arch"),
+    ],
+)
+def test_bad_optimize_input_is_one_line_and_exit_2(tmp_path, capsys, extra, needle):
+    code = main([*BASE, "--store", str(tmp_path / "s.db"), *extra])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1
+    assert needle in err
+    assert not (tmp_path / "s.db").exists()
+
+
+def test_existing_study_without_resume_is_refused(tmp_path, capsys):
+    path = tmp_path / "s.db"
+    with TrialStore(path) as store:
+        store.save_stage("pull", 1, {"scenario": "pull"})
+    code = main([*BASE, "--store", str(path), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--resume" in err and len(err.strip().splitlines()) == 1
+
+
+def test_bad_report_input(tmp_path, capsys):
+    assert main(["report", str(tmp_path / "missing.db")]) == 2
+    assert "missing.db" in capsys.readouterr().err
+    with TrialStore(tmp_path / "s.db"):
+        pass
+    assert main(["report", str(tmp_path / "s.db"), "--top", "x"]) == 2
+    assert "--top" in capsys.readouterr().err
+
+
+def test_optimize_help_does_not_import_torch_or_taichi():
+    code = (
+        "import sys; from rover_terrain_env.cli import main\n"
+        "try:\n    main(['optimize', '--help'])\nexcept SystemExit:\n    pass\n"
+        "print(sorted(m for m in ('torch', 'taichi', 'botorch') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)  # fmt: skip
+    assert done.stdout.strip().splitlines()[-1] == "[]"

@@ -1,0 +1,215 @@
+"""Studies on cheap analytic objectives (and two real episodes): convergence, failures,
+stage chaining, the iterated stopping rule, and resume after SIGKILL."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from optim.bo import BOSettings
+from optim.executors import open_pool
+from optim.objectives import AnalyticObjective
+from optim.space import PAPER_FIXED_GAINS, PID_PARAMS, WHEEL_PARAMS, DesignSpace
+from optim.store import TrialStore
+from optim.studies import STUDIES, StageResult, run_study, stalled
+from rover_terrain_env.validation import ParameterError
+
+CHEAP = BOSettings(num_restarts=2, raw_samples=64, mc_samples=64, maxiter=40)
+WHEEL_OPTIMUM = {"r_o": 0.09, "w_r": 1.0, "g_r": 0.2, "n_g": 9, "alpha_g": 100.0}
+GAINS_OPTIMUM = {"kp": 8.0, "ki": 1.0, "kd": 2.0}
+
+
+def test_paper_studies_and_budgets():
+    assert STUDIES["pull"][0].weights == (1.0, 0.0, 0.0)
+    assert (STUDIES["pull"][0].budget, STUDIES["pull"][0].n_sobol) == (2000, 1200)
+    joint = STUDIES["joint"][0]
+    assert (joint.scenario, joint.weights, len(joint.free)) == ("sine", (0.4, 0.2, 0.4), 8)
+    assert (joint.budget, joint.n_sobol) == (3000, 1800)
+    wheel, gains = STUDIES["looped"]
+    assert (wheel.weights, wheel.free, wheel.budget, wheel.n_sobol) == (
+        (0.5, 0.0, 0.5), WHEEL_PARAMS, 2000, 1200)  # fmt: skip
+    assert (gains.weights, gains.free, gains.budget, gains.n_sobol) == (
+        (0.0, 1.0, 0.0), PID_PARAMS, 1000, 600)  # fmt: skip
+
+
+def test_short_campaign_reaches_the_optimum_and_stores_failures(tmp_path):
+    """5-D bowl J = 10 sum(((x - x*) / range)^2) with designs of r_o < 0.06 m failing.
+
+    24 Sobol trials + 16 BO trials. The tolerance J < 0.1 is a normalized RMS distance of
+    0.045 per dimension from the optimum; the best of the 40 Sobol points of the same seed
+    is far worse (about 1), so only the BO can meet it. Failures must be stored with their
+    status and reason and count toward the budget."""
+    objective = AnalyticObjective(WHEEL_OPTIMUM, fail_below={"r_o": 0.06})
+    with TrialStore(tmp_path / "s.db") as store, open_pool("inline", 1) as pool:
+        (result,) = run_study(
+            "pull", store, pool, objectives=lambda s, w: objective, budgets=[40],
+            sobols=[24], settings=CHEAP, progress=False, seed=1,
+        )  # fmt: skip
+        frame = store.frame("pull", 1)
+    assert len(frame) == 40 and sorted(frame["trial_index"]) == list(range(40))
+    assert result.best_objective < 0.1
+    space = DesignSpace.create(WHEEL_PARAMS)
+    values = [objective(space.decode(u))["objective"] for u in space.sobol(40, seed=1)]
+    sobol_only = min(v for v in values if not math.isnan(v))
+    assert sobol_only > 5 * result.best_objective
+    failed = frame[frame["status"] == "flipped"]
+    assert len(failed) >= 1 and result.n_failed == len(failed)
+    assert failed["objective"].isna().all() and (failed["reason"] == "flipped").all()
+    assert (failed["r_o"] < 0.06).all()
+    assert (frame.loc[frame["kind"] == "bo", "fit_s"] > 0).all()
+    # gains are fixed at the paper's values in a wheel-only study
+    for name, value in PAPER_FIXED_GAINS.items():
+        assert (frame[name] == value).all()
+
+
+def test_looped_study_fixes_the_stage_one_wheel_and_passes_weights(tmp_path):
+    seen = []
+
+    def objectives(scenario, weights):
+        seen.append((scenario, weights))
+        return AnalyticObjective({**WHEEL_OPTIMUM, **GAINS_OPTIMUM})
+
+    with TrialStore(tmp_path / "l.db") as store, open_pool("inline", 2) as pool:
+        first, second = run_study(
+            "looped", store, pool, objectives=objectives, budgets=[6, 4], sobols=[6, 4],
+            progress=False,
+        )  # fmt: skip
+        stage2 = store.frame("looped", 2)
+    assert seen == [("sine", (0.5, 0.0, 0.5)), ("sine", (0.0, 1.0, 0.0))]
+    assert (first.n_trials, second.n_trials) == (6, 4)
+    for name in WHEEL_PARAMS:
+        assert (stage2[name] == first.best_design[name]).all()
+    assert stage2["kp"].nunique() == 4
+
+
+def test_iterated_study_starts_from_the_incumbent(tmp_path):
+    objective = AnalyticObjective({**WHEEL_OPTIMUM, **GAINS_OPTIMUM})
+    with TrialStore(tmp_path / "i.db") as store, open_pool("inline", 1) as pool:
+        results = run_study(
+            "iterated", store, pool, objectives=lambda s, w: objective, budgets=[5, 4],
+            sobols=[5, 4], max_cycles=2, tolerance=0.0, progress=False,
+        )  # fmt: skip
+        third = store.frame("iterated", 3)
+    assert [r.stage for r in results] == [1, 2, 3, 4]
+    incumbent = third[third["trial_index"] == 0].iloc[0]
+    for name in WHEEL_PARAMS:
+        assert incumbent[name] == results[0].best_design[name]
+    for name in PID_PARAMS:
+        assert incumbent[name] == results[1].best_design[name]
+    # the incumbent is re-evaluated, so a later stage can only improve on it
+    assert results[2].best_objective <= results[2].start_objective
+
+
+def test_stopping_rule():
+    def stage(start, best):
+        return StageResult("iterated", 1, {}, best, 10, 0, start)
+
+    assert stalled([stage(1.0, 0.995), stage(2.0, 2.0)], tolerance=0.01)
+    assert not stalled([stage(1.0, 0.9), stage(2.0, 2.0)], tolerance=0.01)
+    assert not stalled([stage(math.nan, 0.5), stage(2.0, 2.0)], tolerance=0.01)
+
+
+def test_a_study_already_in_the_store_needs_resume(tmp_path):
+    objective = AnalyticObjective(WHEEL_OPTIMUM)
+    kwargs = dict(objectives=lambda s, w: objective, budgets=[3], sobols=[3], progress=False)
+    with TrialStore(tmp_path / "r.db") as store, open_pool("inline", 1) as pool:
+        run_study("pull", store, pool, **kwargs)
+        with pytest.raises(ParameterError, match="--resume"):
+            run_study("pull", store, pool, **kwargs)
+        with pytest.raises(ParameterError, match="seed"):
+            run_study("pull", store, pool, resume=True, seed=5, **kwargs)
+        (again,) = run_study("pull", store, pool, resume=True, **kwargs)
+    assert again.n_trials == 3
+
+
+CAMPAIGN = textwrap.dedent(
+    """
+    import sys
+    from optim.bo import BOSettings
+    from optim.executors import open_pool
+    from optim.objectives import AnalyticObjective
+    from optim.store import TrialStore
+    from optim.studies import run_study
+
+    objective = AnalyticObjective({"r_o": 0.09, "w_r": 1.0}, delay_s=0.15)
+    settings = BOSettings(num_restarts=2, raw_samples=32, mc_samples=32, maxiter=30)
+    with TrialStore(sys.argv[1]) as store, open_pool("inline", 2) as pool:
+        run_study("pull", store, pool, objectives=lambda s, w: objective, budgets=[24],
+                  sobols=[20], settings=settings, progress=False, resume=True)
+    """
+)
+
+
+def _run_campaign(store_path):
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    return subprocess.Popen([sys.executable, "-c", CAMPAIGN, str(store_path)], env=env)
+
+
+def test_resume_after_sigkill_loses_and_duplicates_nothing(tmp_path):
+    """Kill the campaign process with SIGKILL while a trial is pending, resume it in a new
+    process, and compare with what an uninterrupted campaign must contain: trial indices
+    0..23 once each, no pending row, every trial finished before the kill unchanged (same
+    id, objective, design), and the Sobol designs equal to the seeded sequence."""
+    path = tmp_path / "kill.db"
+    process = _run_campaign(path)
+    before = None
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.05)
+        if not path.exists():
+            continue
+        with TrialStore(path) as store:
+            frame = store.frame()
+        if (frame["status"] == "ok").sum() >= 6 and (frame["status"] == "pending").any():
+            process.send_signal(signal.SIGKILL)
+            process.wait()
+            before = frame
+            break
+    assert before is not None, "the campaign ended before it could be killed"
+    with TrialStore(path) as store:
+        killed = store.frame()
+    assert (killed["status"] == "pending").any()
+    assert _run_campaign(path).wait(timeout=120) == 0
+    with TrialStore(path) as store:
+        after = store.frame()
+    assert sorted(after["trial_index"]) == list(range(24))
+    assert not (after["status"] == "pending").any()
+    finished = killed[killed["status"] == "ok"].set_index("trial_id")
+    kept = after.set_index("trial_id").loc[finished.index]
+    np.testing.assert_array_equal(kept["objective"], finished["objective"])
+    np.testing.assert_array_equal(kept["r_o"], finished["r_o"])
+    space = DesignSpace.create(WHEEL_PARAMS)
+    sobol = after[after["kind"] == "sobol"].sort_values("trial_index")
+    expected = [space.decode(u)["r_o"] for u in space.sobol(19, seed=0)]
+    np.testing.assert_allclose(sobol["r_o"], expected, rtol=1e-12)
+
+
+def test_two_trial_campaign_on_the_real_environment(tmp_path):
+    """Two pull episodes at 5 cm spacing (very coarse) and a 0.3 s time limit: the trials
+    go through rover_terrain_env.evaluate and come back with a status, timings and the
+    fidelity; a rover that cannot finish in 0.3 s reports a failure name, not an exception."""
+    pytest.importorskip("taichi")
+    from optim.studies import environment_objectives
+
+    objectives = environment_objectives(spacing=0.05, seed=0, arch="cpu", max_time=0.3)
+    with TrialStore(tmp_path / "env.db") as store, open_pool("inline", 1) as pool:
+        (result,) = run_study(
+            "pull", store, pool, objectives=objectives, budgets=[2], sobols=[2],
+            spacing=0.05, progress=False,
+        )  # fmt: skip
+        frame = store.frame()
+    assert len(frame) == 2 and not (frame["status"] == "pending").any()
+    assert (frame["status"] != "error").all(), frame["reason"].tolist()
+    assert (frame["sim_wall_s"] > 0).all() and (frame["spacing"] == 0.05).all()
+    ok = frame["status"] == "ok"
+    assert frame.loc[ok, "objective"].notna().all()
+    assert frame.loc[~ok, "objective"].isna().all()
+    assert result.n_trials == 2

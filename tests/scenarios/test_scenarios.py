@@ -1,0 +1,93 @@
+"""Scenario definitions: the paper's geometry, seeded racetracks, overrides, drawbar timing."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rover_terrain_env.metrics import polyline_length
+from rover_terrain_env.scenarios import SCENARIOS, DrawbarLoad, get_scenario, scenario_params
+from rover_terrain_env.scenarios.racetrack import min_turn_radius
+from rover_terrain_env.validation import ParameterError
+
+
+def test_registry_names():
+    assert set(SCENARIOS) == {"pull", "sine", "racetrack", "single-wheel"}
+    with pytest.raises(ParameterError, match="scenario='rally'"):
+        get_scenario("rally")
+
+
+def test_pull_geometry():
+    s = get_scenario("pull")
+    assert s.goal_distance(np.array([4.0, 0.0])) == pytest.approx(0.0)
+    assert s.path_length_m == pytest.approx(3.4)  # 0.6 m to the 4.0 m finish line
+    assert s.follower.fixed_throttle == 0.7
+    assert s.drawbar.force_n == 25.0
+    assert s.weights.to_dict() == {"w_s": 1.0, "w_t": 0.0, "w_p": 0.0}
+    assert s.on_terrain(np.array([[0.5, 0.49]])) and not s.on_terrain(np.array([[0.5, 0.51]]))
+
+
+def test_sine_waypoints_match_the_code():
+    """21 waypoints from x 0.6 to 4.0 m, one wavelength of amplitude 0.2 m; quarter-period
+    waypoints hit +-A exactly; the polyline is about 3.51 m long (wheelopt-code.md §5)."""
+    s = get_scenario("sine")
+    ref = s.reference
+    assert ref.shape == (21, 2)
+    assert (ref[0, 0], ref[-1, 0]) == pytest.approx((0.6, 4.0))
+    assert ref[5, 1] == pytest.approx(0.2) and ref[15, 1] == pytest.approx(-0.2)
+    assert polyline_length(ref) == pytest.approx(3.51, abs=0.01)
+    assert s.follower.lookahead_m == 0.5 and s.follower.target_speed_mps == 3.0
+    for point in ref:  # the follower path passes through every waypoint
+        assert s.path.closest_point(point).distance < 1e-9
+    assert s.path.length > polyline_length(ref) + 0.9  # 1 m run-out past the goal
+
+
+def test_overrides_apply_and_validate():
+    s = get_scenario("sine", {"amplitude": 0.1, "length": 6.0})
+    assert np.max(np.abs(s.reference[:, 1])) == pytest.approx(0.1)
+    assert s.reference[-1, 0] == pytest.approx(5.0)
+    with pytest.raises(ParameterError, match="amplitud"):
+        get_scenario("sine", {"amplitud": 0.1})
+    with pytest.raises(ParameterError, match="depth"):
+        get_scenario("pull", {"depth": -1.0})
+
+
+def test_racetrack_is_seeded_10m_with_min_radius():
+    a, b, c = (get_scenario("racetrack", seed=s) for s in (4, 4, 5))
+    assert np.array_equal(a.reference, b.reference)
+    assert not np.allclose(a.reference, c.reference)
+    for s in (a, c):
+        assert polyline_length(s.reference) == pytest.approx(10.0, rel=1e-9)
+        assert min_turn_radius(s.reference) >= 0.6
+        direction = s.reference[1] - s.reference[0]
+        assert s.start_yaw == pytest.approx(math.atan2(direction[1], direction[0]))
+        assert s.on_terrain(s.reference) and not s.on_terrain(s.reference + np.array([0.0, 0.7]))
+        assert s.goal_distance(s.reference[-1]) == pytest.approx(-0.5)
+    assert a.max_time_s == pytest.approx(10.0)
+
+
+def test_racetrack_impossible_radius_raises():
+    with pytest.raises(ParameterError, match="min_turn_radius"):
+        get_scenario("racetrack", {"min_turn_radius": 50.0, "max_attempts": 5})
+
+
+def test_drawbar_timing_and_direction():
+    """0 N until 1.0 s, linear to 25 N over 0.1 s, horizontal and toward the anchor."""
+    load = DrawbarLoad()
+    attach = np.array([0.1, 0.3, 0.2])
+    assert np.all(load.force(0.99, attach) == 0.0)
+    half = load.force(1.05, attach)
+    assert np.linalg.norm(half) == pytest.approx(12.5)
+    full = load.force(3.0, attach)
+    assert np.linalg.norm(full) == pytest.approx(25.0) and full[2] == 0.0
+    assert full[:2] / 25.0 == pytest.approx(-attach[:2] / np.linalg.norm(attach[:2]))
+
+
+def test_single_wheel_gravity_tilt():
+    rig = get_scenario("single-wheel", {"slope_deg": 10.0})
+    g = np.array(rig.gravity_vector())
+    assert np.linalg.norm(g) == pytest.approx(9.81)
+    assert g[0] == pytest.approx(-9.81 * math.sin(math.radians(10.0)))
+    assert scenario_params("single-wheel").slip is None
+    with pytest.raises(ParameterError, match=r"rig\.slip"):
+        get_scenario("single-wheel", {"slip": 1.0})

@@ -1,0 +1,161 @@
+"""``RoverCRM-v0`` behind the Gymnasium API, on the real coupled simulator at 4 cm spacing.
+
+Episodes are cut short with ``max_episode_time`` so the suite stays fast; the physics itself is
+validated in ``tests/terrain`` and ``tests/test_episode.py``.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import rover_terrain_env
+from rover_terrain_env.env import OBS_NAMES, RoverCRMEnv
+from rover_terrain_env.validation import ParameterError
+
+SPACING = 0.04
+#: a 1 m patch whose goal line is 0.3 m ahead of the start, for a quick terminated episode
+SHORT_PULL = {"length": 1.2, "goal_margin": 0.4, "drawbar_force_n": 0.0}
+
+
+def make(**kwargs) -> RoverCRMEnv:
+    settings = {"scenario": "sine", "spacing": SPACING, "arch": "cpu", "max_episode_time": 0.05}
+    return gym.make("RoverCRM-v0", **{**settings, **kwargs}).unwrapped
+
+
+@pytest.fixture(scope="module")
+def sine_env() -> RoverCRMEnv:
+    return make()
+
+
+def run(env: RoverCRMEnv, actions: list[np.ndarray], seed: int = 7, options=None):
+    obs, _ = env.reset(seed=seed, options=options)
+    trace = [(obs, 0.0, False, False, {})]
+    for action in actions:
+        trace.append(env.step(np.asarray(action, dtype=np.float32)))
+        if trace[-1][2] or trace[-1][3]:
+            break
+    return trace
+
+
+def test_registered_ids_make_the_env():
+    assert "RoverCRM-v0" in gym.registry
+    env = gym.make("rover_terrain_env:RoverCRM-v0", spacing=SPACING, arch="cpu")
+    assert isinstance(env.unwrapped, RoverCRMEnv)
+    assert env.observation_space.shape == (len(OBS_NAMES),)
+
+
+def test_gymnasium_check_env(sine_env):
+    gym_check_env(sine_env, skip_render_check=False)
+
+
+def test_sb3_check_env(sine_env):
+    sb3_check_env(sine_env, warn=True)
+
+
+def test_same_seed_and_design_give_identical_episodes(sine_env):
+    """CPU runs are bit-reproducible: same seed and design, same observations and rewards."""
+    actions = [np.array([0.3])] * 4
+    first = run(sine_env, actions, seed=11)
+    second = run(sine_env, actions, seed=11)
+    for a, b in zip(first, second, strict=True):
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1] == b[1]
+
+
+def test_reset_options_are_validated(sine_env):
+    with pytest.raises(ParameterError, match="tyre"):
+        sine_env.reset(seed=0, options={"tyre": {}})
+    with pytest.raises(ParameterError, match=r"r_o.*0\.05, 0\.14"):
+        sine_env.reset(seed=0, options={"wheel": {"r_o": 0.3}})
+    with pytest.raises(ParameterError, match="kp"):
+        sine_env.reset(seed=0, options={"pid": {"kp": -1.0}})
+
+
+def test_reset_design_reaches_info_and_missing_keys_take_defaults(sine_env):
+    _, info = sine_env.reset(seed=0, options={"wheel": {"r_o": 0.12}, "pid": {"kp": 3.0}})
+    assert info["design"]["wheel"]["r_o"] == 0.12
+    assert info["design"]["wheel"]["w_r"] == 1.0
+    assert info["design"]["pid"] == {"kp": 3.0, "ki": 0.0, "kd": 1.0}
+
+
+def test_constructor_rejects_bad_kwargs():
+    with pytest.raises(ParameterError, match="control"):
+        make(control="joystick")
+    with pytest.raises(ParameterError, match="gravity"):
+        make(gravity="jupiter")
+    with pytest.raises(ParameterError, match=r"randomize\.friction"):
+        make(randomize={"friction": (0.6, 5.0)})
+
+
+def test_pid_mode_adds_the_residual_to_the_follower(sine_env):
+    """During the follower's 0.5 s start delay its steering is 0, so the command is the action."""
+    obs = run(sine_env, [np.array([0.4])] * 2)[-1][0]
+    assert obs[OBS_NAMES.index("steering")] == pytest.approx(0.4, abs=1e-6)
+    obs = run(sine_env, [np.array([0.0])] * 2)[-1][0]
+    assert obs[OBS_NAMES.index("steering")] == 0.0
+
+
+def test_full_mode_throttle_drives_and_steering_sign_sets_the_turn():
+    """Full throttle accelerates the rover forward; +1 steering yaws it left, -1 right."""
+    env = make(control="full", max_episode_time=0.4)
+    left = run(env, [np.array([1.0, 1.0])] * 40)[-1][0]
+    right = run(env, [np.array([-1.0, 1.0])] * 40)[-1][0]
+    speed, yaw_rate = OBS_NAMES.index("forward_speed"), OBS_NAMES.index("yaw_rate")
+    assert left[speed] > 0.2 and right[speed] > 0.2
+    assert left[yaw_rate] > 0.0 > right[yaw_rate]
+
+
+def test_steer_mode_applies_the_action_as_the_steering_command():
+    env = make(control="steer")
+    obs = run(env, [np.array([-0.7])] * 2)[-1][0]
+    assert obs[OBS_NAMES.index("steering")] == pytest.approx(-0.7, abs=1e-6)
+
+
+def test_truncation_at_the_time_limit(sine_env):
+    last = run(sine_env, [np.zeros(1)] * 100)[-1]
+    _, _, terminated, truncated, info = last
+    assert truncated and not terminated
+    assert info["termination"] == "timeout"
+    assert info["metrics"]["status"] == "timeout"
+
+
+def test_goal_terminates_and_the_return_is_minus_the_objective():
+    """Reaching the goal terminates with status ok; rewards sum to -J and terms to rewards."""
+    env = make(scenario="pull", control="full", max_episode_time=2.0, scenario_overrides=SHORT_PULL)
+    trace = run(env, [np.array([0.0, 1.0])] * 200)
+    _, _, terminated, truncated, info = trace[-1]
+    assert terminated and not truncated
+    assert info["termination"] == "ok"
+    rewards = [step[1] for step in trace[1:]]
+    assert sum(rewards) == pytest.approx(-info["objective"], rel=1e-9)
+    for _, reward, _, _, step_info in trace[1:]:
+        terms = step_info["reward_time"] + step_info["reward_tracking"] + step_info["reward_power"]
+        assert terms == pytest.approx(reward, abs=1e-12)
+
+
+def test_render_returns_an_rgb_frame():
+    env = make(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+
+
+def test_vector_env_with_per_env_designs():
+    envs = gym.make_vec(
+        "RoverCRM-v0", num_envs=2, vectorization_mode="async",
+        vector_kwargs={"context": "spawn"},
+        spacing=SPACING, arch="cpu", max_episode_time=0.05,
+    )  # fmt: skip
+    try:
+        designs = [{"wheel": {"r_o": 0.08}}, {"wheel": {"r_o": 0.12}}]
+        rover_terrain_env.set_vector_designs(envs, designs)
+        _, info = envs.reset(seed=3)
+        assert list(info["design"]["wheel"]["r_o"]) == [0.08, 0.12]
+        obs, reward, *_ = envs.step(np.zeros((2, 1), dtype=np.float32))
+        assert obs.shape == (2, len(OBS_NAMES)) and reward.shape == (2,)
+    finally:
+        envs.close()

@@ -1,0 +1,239 @@
+"""Closed-loop episodes end to end on a very coarse terrain (4 cm, CPU, short runs).
+
+These run the real coupled simulator (Taichi SPH + MuJoCo rover); nothing is mocked. The
+scenarios are shrunk through their overrides so that each run takes seconds.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from rover_terrain_env import evaluate
+from rover_terrain_env.cosim import CouplingSettings, rotate_quaternion
+from rover_terrain_env.episode import RoverEpisode
+from rover_terrain_env.metrics import composite
+from rover_terrain_env.validation import ParameterError
+
+SPACING = 0.04
+#: short pull: finish line at x = 0.8 m (0.2 m of path from x = 0.6 m), 0.2 s hold, 0.1 s ramp
+SHORT_PULL = {
+    "length": 2.0, "width": 0.8, "goal_margin": 1.2, "zero_duration_s": 0.2,
+    "ramp_duration_s": 0.1,
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def pull_episode():
+    return RoverEpisode(
+        "pull", spacing=SPACING, arch="cpu", max_time=1.5, scenario_overrides=SHORT_PULL
+    )
+
+
+def test_soil_carries_the_rover_at_rest(pull_episode):
+    """During the start hold the four wheel forces from the soil must carry the rover's weight:
+    mean sum F_z over 0.1 s = m g within 10 % (the suspension is still settling from the 5 mm
+    drop, and a 4 cm SPH contact is noisy step to step, but the mean over ~100 steps is not),
+    and the horizontal forces nearly cancel (|sum F_x| < 10 % of m g)."""
+    ep = pull_episode
+    ep.reset()
+    ep.advance(0.08)
+    fz, fx, steps = 0.0, 0.0, 0
+    while ep.time < 0.18:
+        ep.advance(ep.coupler.meta_step)
+        fz += ep.coupler.last_forces[:, 2].sum()
+        fx += ep.coupler.last_forces[:, 0].sum()
+        steps += 1
+    weight = ep.rover.total_mass() * 9.81
+    assert fz / steps == pytest.approx(weight, rel=0.10)
+    assert abs(fx / steps) < 0.10 * weight
+    assert ep.status is None and ep.command.throttle == 0.0
+
+
+def test_pull_reaches_the_finish_line(pull_episode):
+    """70 % throttle after 0.3 s: the rover covers the 0.3 m to x = 0.8 m, the finish time is
+    interpolated between control samples, and J = w_s r_t = 10 t / (L / 5 m/s), L = 0.2 m."""
+    ep = pull_episode
+    ep.reset(pid={"kp": 5.0})
+    while not ep.done:
+        ep.advance(0.05)
+    result = ep.result(record_trajectory=True)
+    assert result.status == "ok"
+    traj = result.trajectory
+    assert traj["x"][-2] < 0.8 <= traj["x"][-1] + 1e-12
+    assert traj["t"][-2] <= result.time_s <= traj["t"][-1]
+    assert result.objective == pytest.approx(10 * result.time_s / (0.2 / 5.0), rel=1e-12)
+    assert result.objective == pytest.approx(composite(result.objective_terms, ep.scenario.weights))
+    assert max(abs(y) for y in traj["y"]) < 0.05  # it keeps the line
+    assert result.mean_power_w > 0.0 and result.particles == ep.terrain.num_soil
+    assert result.timing["terrain_s"] > 0.0 and result.sim_steps > 0
+    d = result.to_dict()
+    for key in (
+        "scenario",
+        "spacing",
+        "wheel",
+        "pid",
+        "seed",
+        "status",
+        "time_s",
+        "rms_error_m",
+        "mean_power_w",
+        "objective",
+        "wall_s",
+        "sim_steps",
+        "particles",
+        "version",
+    ):
+        assert key in d
+
+
+def test_reset_is_deterministic_and_swaps_wheels(pull_episode):
+    """Same design twice from the restored snapshot gives the same trajectory; a smaller wheel
+    only swaps markers (same soil) and the rover then rests lower by the radius difference."""
+    ep = pull_episode
+    runs = []
+    for _ in range(2):
+        ep.reset(seed=3)
+        ep.advance(0.15)
+        runs.append(ep.result(record_trajectory=True).trajectory)
+    assert runs[0] == runs[1]
+    particles = ep.terrain.num_soil
+    small = {"r_o": 0.08, "w_r": 1.0, "g_r": 0.15, "n_g": 8, "alpha_g": 90.0}
+    ep.reset(wheel=small)
+    ep.advance(0.12)
+    assert ep.terrain.num_soil == particles
+    assert ep.result().wheel["r_o"] == 0.08
+    z_small = ep.rover.chassis_state().position[2]
+    assert z_small == pytest.approx(runs[0]["z"][12] - 0.02, abs=0.01)
+
+
+def test_sine_follows_the_path():
+    """A short low-amplitude sine at 4 cm: the rover reaches the goal, the RMS cross-track
+    error stays well below the 0.1 m amplitude, and J combines the three terms."""
+    overrides = {
+        "length": 2.6,
+        "width": 0.8,
+        "amplitude": 0.05,
+        "zero_duration_s": 0.2,
+        "ramp_duration_s": 0.2,
+    }
+    result = evaluate(
+        None,
+        {"kp": 3.0, "kd": 0.2},
+        "sine",
+        SPACING,
+        0,
+        arch="cpu",
+        max_time=2.0,
+        scenario_overrides=overrides,
+    )
+    assert result.status == "ok", result.status
+    assert result.rms_error_m < 0.05
+    terms = result.objective_terms
+    assert result.objective == pytest.approx(
+        0.4 * terms["r_t"] + 0.2 * terms["e_n"] + 0.4 * terms["p_n"]
+    )
+
+
+def test_racetrack_stays_in_its_corridor():
+    """A 3 m seeded track (5 control points, lateral sigma 3 cm to keep the 0.6 m radius) at
+    4 cm for 0.6 s: the rover starts on soil, moves forward along the track and is still
+    inside the corridor when the (shortened) time runs out."""
+    overrides = {
+        "length": 3.0, "num_waypoints": 5, "lateral_sigma": 0.03, "zero_duration_s": 0.2,
+        "ramp_duration_s": 0.1,
+    }  # fmt: skip
+    ep = RoverEpisode(
+        "racetrack", spacing=SPACING, arch="cpu", max_time=0.6, scenario_overrides=overrides
+    )
+    ep.reset(seed=2)
+    while not ep.done:
+        ep.advance(0.1)
+    assert ep.status == "timeout"
+    assert ep.progress_m > 0.1
+    assert math.isnan(ep.result().objective)
+
+
+def test_single_wheel_rig_carries_its_load():
+    """Rig with 1.71 kg at 2 rad/s: once settled, the soil's mean vertical force balances m g
+    within 15 % (the carriage has no suspension, so it bobs more than the rover); the wheel
+    neither falls through nor floats (|sinkage| below one spacing); it rolls forward with a
+    slip between -0.5 and 1."""
+    wheel = {"r_o": 0.1, "w_r": 1.0, "g_r": 0.15, "n_g": 8, "alpha_g": 90.0}
+    result = evaluate(wheel, scenario="single-wheel", spacing=SPACING, arch="cpu", max_time=0.7,
+                      scenario_overrides={"steady_start_s": 0.4, "length": 0.8})  # fmt: skip
+    assert result.status == "ok"
+    series = result.extra["series"]
+    steady = np.asarray(series["t"]) >= 0.4
+    load = np.mean(np.asarray(series["normal_n"])[steady])
+    assert load == pytest.approx(1.71 * 9.81, rel=0.15)
+    assert abs(result.extra["sinkage_m"]) < SPACING
+    assert -0.5 < result.extra["slip"] < 1.0
+    assert series["x"][-1] > series["x"][0]
+    d = result.to_dict()
+    for key in ("slip", "sinkage_m", "drawbar_n", "torque_nm", "series"):
+        assert key in d
+
+
+def test_bad_input_raises_parameter_error():
+    with pytest.raises(ParameterError, match="scenario"):
+        RoverEpisode("moon-walk")
+    with pytest.raises(ParameterError, match="r_o"):
+        evaluate({"r_o": 0.5}, scenario="pull", spacing=SPACING, arch="cpu")
+    with pytest.raises(ParameterError, match="spacing"):
+        RoverEpisode("pull", spacing=0.5)
+
+
+def test_result_json_has_no_nan():
+    ep = RoverEpisode(
+        "pull", spacing=SPACING, arch="cpu", max_time=0.05, scenario_overrides=SHORT_PULL
+    )
+    ep.reset()
+    ep.advance(0.1)
+    d = ep.result().to_dict()
+    assert d["status"] == "timeout" and d["objective"] is None
+    assert np.isfinite(d["time_s"])
+
+
+def test_rotate_quaternion_is_exact_for_a_constant_rate():
+    """2 rad/s about y for 0.5 s from identity: a 1 rad rotation, (cos 0.5, 0, sin 0.5, 0)."""
+    out = rotate_quaternion(np.array([[1.0, 0.0, 0.0, 0.0]]), np.array([[0.0, 2.0, 0.0]]), 0.5)
+    assert out[0] == pytest.approx([math.cos(0.5), 0.0, math.sin(0.5), 0.0], abs=1e-15)
+    still = rotate_quaternion(np.array([[0.0, 1.0, 0.0, 0.0]]), np.zeros((1, 3)), 0.5)
+    assert still[0] == pytest.approx([0.0, 1.0, 0.0, 0.0])
+
+
+def test_exchange_interval_and_vehicle_substeps_keep_the_clocks_together():
+    """Exchange every 2 SPH steps, 2 vehicle steps per SPH step: the meta-step is 2 dt, the
+    rover steps at dt / 2, and terrain, rover and episode clocks agree after 0.05 s."""
+    coupling = CouplingSettings(exchange_interval=2, vehicle_substeps=2)
+    ep = RoverEpisode(
+        "pull", SPACING, "cpu", max_time=1.0, scenario_overrides=SHORT_PULL, coupling=coupling
+    )
+    ep.reset()
+    ep.advance(0.05)
+    dt = ep.terrain.dt
+    assert ep.coupler.meta_step == pytest.approx(2 * dt)
+    assert ep.rover.timestep == pytest.approx(dt / 2)
+    assert ep.coupler.sph_steps % 2 == 0
+    assert ep.time == pytest.approx(ep.coupler.sph_steps * dt, rel=1e-9)
+    assert ep.rover.time == pytest.approx(ep.time, rel=1e-6)
+    assert ep.terrain.time == pytest.approx(ep.time, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "status"),
+    [
+        ({"stuck_time_s": 0.05, "stuck_progress_m": 5.0}, "stuck"),  # 5 m of progress in 0.05 s
+        ({"width": 0.3}, "left_terrain"),  # wheel centres at y = +-0.166 m, soil to +-0.15 m
+    ],
+)
+def test_failures_end_the_episode_with_their_name(overrides, status):
+    ep = RoverEpisode(
+        "pull", SPACING, "cpu", max_time=1.0, scenario_overrides={**SHORT_PULL, **overrides}
+    )
+    ep.reset()
+    ep.advance(0.2)
+    assert ep.done and ep.status == status
+    result = ep.result()
+    assert result.status == status and math.isnan(result.objective)

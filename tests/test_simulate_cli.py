@@ -1,0 +1,86 @@
+"""``rover-crm simulate``: the issue-4 contract (options, JSON keys, exit code 2 on bad input)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from rover_terrain_env.cli import main
+
+REQUIRED_KEYS = (
+    "scenario", "spacing", "wheel", "pid", "seed", "status", "time_s", "rms_error_m",
+    "mean_power_w", "objective", "wall_s", "sim_steps", "particles", "version",
+)  # fmt: skip
+
+
+def test_help_does_not_import_the_simulator():
+    code = (
+        "import sys\n"
+        "from rover_terrain_env.cli import build_parser\n"
+        "build_parser()\n"
+        "print(any(m in sys.modules for m in ('taichi', 'mujoco', 'torch')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize(
+    ("argv", "named"),
+    [
+        (["--scenario", "rally"], "--scenario"),
+        (["--wheel", "r_o=0.5"], "wheel.r_o"),
+        (["--wheel", "r_o"], "--wheel"),
+        (["--pid", "kp=-1"], "pid.kp"),
+        (["--spacing", "0"], "--spacing"),
+        (["--seed", "1.5"], "--seed"),
+        (["--terrain", "len=3"], "--terrain"),
+        (["--rig", "mass=2"], "--rig"),
+        (["--scenario", "single-wheel", "--rig", "mass=-2"], "rig.mass"),
+        (["--soil", "mu_s=-1"], "soil.mu_s"),
+        (["--objective", "best"], "--objective"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(argv, named, capsys):
+    assert main(["simulate", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and named in err[0]
+
+
+def test_pull_run_writes_json_and_plot(tmp_path):
+    out, png = tmp_path / "pull.json", tmp_path / "pull.png"
+    argv = [
+        "simulate", "--scenario", "pull", "--spacing", "0.04", "--terrain", "length=2,width=0.8",
+        "--wheel", "r_o=0.09,w_r=1.2,g_r=0.1,n_g=10,alpha_g=60", "--pid", "kp=4,ki=0,kd=0.5",
+        "--seed", "7", "--max-time", "0.25", "--json", str(out), "--plot", str(png),
+        "--arch", "cpu", "--no-progress",
+    ]  # fmt: skip
+    assert main(argv) == 0
+    result = json.loads(out.read_text())
+    for key in REQUIRED_KEYS:
+        assert key in result
+    assert result["wheel"] == {"r_o": 0.09, "w_r": 1.2, "g_r": 0.1, "n_g": 10, "alpha_g": 60.0}
+    assert result["pid"] == {"kp": 4.0, "ki": 0.0, "kd": 0.5}
+    assert (result["seed"], result["spacing"], result["status"]) == (7, 0.04, "timeout")
+    assert result["objective"] is None  # a timeout is a failure: no objective
+    assert png.stat().st_size > 10_000
+
+
+def test_single_wheel_run_reports_rig_series(tmp_path):
+    out, png = tmp_path / "wheel.json", tmp_path / "wheel.png"
+    argv = [
+        "simulate", "--scenario", "single-wheel", "--spacing", "0.04",
+        "--rig", "mass=2.0,omega=1.5,slope_deg=5,slip=0.2", "--terrain", "length=0.7",
+        "--max-time", "0.5", "--json", str(out), "--plot", str(png), "--arch", "cpu",
+        "--no-progress",
+    ]  # fmt: skip
+    assert main(argv) == 0
+    result = json.loads(out.read_text())
+    assert result["rig"]["mass"] == 2.0 and result["rig"]["slip"] == 0.2
+    series = result["series"]
+    # prescribed slip: at full spin rate (after the ramp) v = omega r (1 - s) exactly
+    spinning = [i for i, w in enumerate(series["omega"]) if w == 1.5]
+    assert spinning
+    for i in spinning:
+        assert series["slip"][i] == pytest.approx(0.2, abs=1e-9)
+    assert png.stat().st_size > 10_000
