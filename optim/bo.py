@@ -28,8 +28,8 @@ Two paths (:class:`BOSettings`):
        (``prune_baseline=True``) to those with a chance of being the best. Each acquisition
        call costs O(b (m + q) n^2) for b restarts and m baseline points, so m is what the cap
        bounds; for a (nearly) deterministic simulator the incumbent is among the best observed.
-    5. ``optimize_acqf`` runs L-BFGS-B for at most ``maxiter`` (40) iterations from 3
-       restarts, drawn (Boltzmann, ``initialize_q_batch``) from ``raw_samples`` (512) raw
+    5. ``optimize_acqf`` runs L-BFGS-B for at most ``maxiter`` (30) iterations from 2
+       restarts, drawn (Boltzmann, ``initialize_q_batch``) from ``raw_samples`` (256) raw
        points, half Sobol over the cube and half Gaussian perturbations (sigma 0.05) of the
        best observations, screened with the analytic LogEI (one O(n^2) marginal per point).
 
@@ -68,10 +68,10 @@ class BOSettings:
     refit_growth: float = 0.1
     fit_cap: int = 1000
     baseline_cap: int = 16
-    num_restarts: int = 3
-    raw_samples: int = 512
+    num_restarts: int = 2
+    raw_samples: int = 256
     mc_samples: int = 128
-    maxiter: int = 40
+    maxiter: int = 30
     fit_maxiter: int = 200
     failure_rule: str = "worst"
 

@@ -115,9 +115,9 @@ class TrainResult:
     wall_s: float
 
 
-def _make_env_fn(args: Args, scenario: str):
+def _make_env_fn(args: Args, scenario: str, rank: int):
     """A picklable constructor of one sub-env (runs in the worker process under ``spawn``)."""
-    kwargs = args.env_kwargs(scenario)
+    kwargs = args.env_kwargs(scenario, rank)
     design = args.design_options()
 
     def make():
@@ -142,7 +142,9 @@ def build_vec_env(args: Args, seed: int):
     )
 
     scenarios = args.scenario_list()
-    env_fns = [_make_env_fn(args, scenarios[i % len(scenarios)]) for i in range(args.n_envs)]
+    env_fns = [
+        _make_env_fn(args, scenarios[rank % len(scenarios)], rank) for rank in range(args.n_envs)
+    ]
     if args.n_envs == 1:
         venv = DummyVecEnv(env_fns)
     else:
@@ -172,6 +174,7 @@ def train(args: Args, callbacks: Sequence[Any] = ()) -> TrainResult:
     from stable_baselines3.common.vec_env import VecNormalize
 
     from rover_terrain_env.control import PIDGains
+    from rover_terrain_env.scenarios import get_scenario
     from rover_terrain_env.vehicle import WheelDesign
 
     if args.resume is not None:
@@ -185,6 +188,8 @@ def train(args: Args, callbacks: Sequence[Any] = ()) -> TrainResult:
         run_dir = Path(args.output_dir) / run_name(args.algo, args.seed, time.time())
         checkpoint = None
     design = args.design_options()  # validated here, not in a worker process
+    if args.sine_amplitude is not None:
+        get_scenario("sine", {"amplitude": max(args.sine_amplitude)})
     if "wheel" in design:
         WheelDesign.from_dict(design["wheel"]).check_study_bounds()
     PIDGains.from_dict(design.get("pid", {}))

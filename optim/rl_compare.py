@@ -54,15 +54,6 @@ class EpisodeRecord:
     path_xy: np.ndarray = field(repr=False)
 
 
-def env_episode(env: Any) -> Any:
-    """The :class:`~rover_terrain_env.episode.RoverEpisode` behind a ``RoverCRM-v0`` env.
-
-    ``RoverCRMEnv`` keeps it as ``_episode`` and has no public accessor yet; this is the one
-    place that reaches it (for the trajectory and the reference path of the figure).
-    """
-    return env.unwrapped._episode
-
-
 def run_episode(
     env: Any,
     act: Callable[[np.ndarray], np.ndarray],
@@ -78,7 +69,7 @@ def run_episode(
         total += float(reward)
         if terminated or truncated:
             break
-    episode = env_episode(env)
+    episode = env.unwrapped.episode
     trajectory = episode.result(record_trajectory=True).trajectory
     return EpisodeRecord(
         controller=controller,

@@ -1,7 +1,7 @@
 """Configuration of an RL steering run: :class:`Args`, run naming and the SB3 hyperparameters.
 
-Light to import (no torch, no SB3, no Taichi), so ``rover-crm rl-train --help`` builds its
-options from :class:`Args` without loading the learner. Training itself is :mod:`optim.rl`.
+Light to import (numpy only: no torch, no SB3, no Taichi), so ``rover-crm rl-train --help``
+builds its options from :class:`Args` without loading the learner. Training is :mod:`optim.rl`.
 """
 
 from __future__ import annotations
@@ -10,6 +10,8 @@ import json
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from rover_terrain_env._version import __version__
 from rover_terrain_env.fidelity import resolve_spacing
@@ -61,6 +63,8 @@ class Args:
     """simulated time per env step [s]"""
     max_episode_time: float | None = None
     """simulated time limit of an episode [s] (None: the scenario's)"""
+    sine_amplitude: tuple[float, float] | None = None
+    """range of the sine path amplitude [m]; each sine sub-env draws one (None: the paper's)"""
     randomize_friction: tuple[float, float] | None = None
     """range of the soil friction mu_s = mu_2 drawn at each reset (None: fixed)"""
     randomize_cohesion: tuple[float, float] | None = None
@@ -135,7 +139,12 @@ class Args:
         check_range("control_period", self.control_period, 0.0, 1.0, lo_open=True, unit="s")
         if self.max_episode_time is not None:
             check_range("max_episode_time", self.max_episode_time, 0.0, lo_open=True, unit="s")
-        for name in ("randomize_friction", "randomize_cohesion", "randomize_density"):
+        for name in (
+            "sine_amplitude",
+            "randomize_friction",
+            "randomize_cohesion",
+            "randomize_density",
+        ):
             _check_interval(name, getattr(self, name))
         check_choice("arch", self.arch, ("cpu", "cuda", "auto"))
         check_int_range("seed", self.seed, 0, TRAIN_SEED_LIMIT - 1)
@@ -188,8 +197,13 @@ class Args:
         }
         return {key: values for key, values in given.items() if values}
 
-    def env_kwargs(self, scenario: str) -> dict[str, Any]:
-        """``gym.make`` kwargs of one sub-env that runs ``scenario``."""
+    def env_kwargs(self, scenario: str, rank: int | None = None) -> dict[str, Any]:
+        """``gym.make`` kwargs of one sub-env that runs ``scenario``.
+
+        Every reset draws the path seed from the env RNG (a new racetrack each episode).
+        ``rank`` given and ``sine_amplitude`` set: a sine sub-env gets an amplitude drawn
+        uniformly from the range with the seed ``seed + rank`` (fixed for its lifetime).
+        """
         randomize = {
             name: tuple(interval)
             for name, interval in (
@@ -199,6 +213,10 @@ class Args:
             )
             if interval is not None
         }
+        overrides = None
+        if scenario == "sine" and rank is not None and self.sine_amplitude is not None:
+            amplitude = np.random.default_rng(self.seed + rank).uniform(*self.sine_amplitude)
+            overrides = {"amplitude": float(amplitude)}
         return {
             "scenario": scenario,
             "spacing": self.spacing,
@@ -207,6 +225,8 @@ class Args:
             "arch": self.arch,
             "max_episode_time": self.max_episode_time,
             "randomize": randomize or None,
+            "path_seed": None,
+            "scenario_overrides": overrides,
         }
 
     def to_json_dict(self) -> dict[str, Any]:
