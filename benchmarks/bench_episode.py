@@ -17,13 +17,11 @@ Example: ``python benchmarks/bench_episode.py --scenario pull --spacing 0.02 --j
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import sys
 import time
 
-from rover_terrain_env import __version__
+from reporting import emit
+
 from rover_terrain_env.cosim import CouplingSettings
 from rover_terrain_env.episode import RoverEpisode
 
@@ -70,10 +68,6 @@ def run_one(scenario: str, spacing: float, args: argparse.Namespace) -> dict[str
         "vehicle_substeps": args.vehicle_substeps,
         "time_s": result.time_s,
         "objective": result.to_dict()["objective"],
-        "cpu_count": os.cpu_count(),
-        "load_avg_1min": os.getloadavg()[0],
-        "machine": platform.machine(),
-        "version": __version__,
     }
 
 
@@ -92,12 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     for spacing in args.spacing:
         for scenario in args.scenario:
-            record = run_one(scenario, spacing, args)
-            line = json.dumps(record)
-            print(line, flush=True)
-            if args.json:
-                with open(args.json, "a") as handle:
-                    handle.write(line + "\n")
+            emit(run_one(scenario, spacing, args), args.json)
     return 0
 
 

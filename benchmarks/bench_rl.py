@@ -2,8 +2,8 @@
 
 Prints one JSON object per measurement to stdout (and appends them to ``--json FILE``):
 
-- ``"bench": "env_sps"``, one per ``--spacings`` value: first reset (terrain build and
-  settling; Taichi JIT only for the first spacing of the process), warm reset, and env steps per
+- ``"bench": "env_sps"``, one per ``--spacings`` value: ``gym.make`` and first reset (terrain
+  build and settling; Taichi JIT only for the first spacing of the process), warm reset, steps per
   second of the pure PID (``pid`` mode, zero residual) on the sine path, with the real-time
   factor (simulated s per wall s).
 - ``"bench": "train_to_pid"`` (unless ``--no-train``): trains a policy at ``--train-spacing``
@@ -36,7 +36,9 @@ def env_steps_per_second(spacing: float, steps: int, arch: str, seed: int) -> di
     import rover_terrain_env  # noqa: F401  (registers RoverCRM-v0)
     from optim.rl_config import ENV_ID
 
+    started = time.perf_counter()
     env = gym.make(ENV_ID, scenario="sine", spacing=spacing, control="pid", arch=arch)
+    make_s = time.perf_counter() - started
     started = time.perf_counter()
     env.reset(seed=seed)
     first_reset_s = time.perf_counter() - started
@@ -68,6 +70,7 @@ def env_steps_per_second(spacing: float, steps: int, arch: str, seed: int) -> di
         "step_wall_s": round(step_wall, 3),
         "sps": round(steps / step_wall, 2),
         "realtime_factor": round(simulated / step_wall, 4),
+        "make_s": round(make_s, 3),
         "first_reset_s": round(first_reset_s, 3),
         "warm_reset_s": round(warm_reset_s, 3),
         "episodes_ended": episodes_ended,

@@ -18,13 +18,11 @@ plus the chosen one's other steps) per output. Example:
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import sys
 import time
 
 import numpy as np
+from reporting import emit
 
 
 def synthetic(n: int, seed: int):
@@ -81,22 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", default=None, help="append the records to this file")
     args = parser.parse_args(argv)
-    from rover_terrain_env import __version__
-
     for n in (int(v) for v in args.n.split(",")):
         for kind in args.surrogates.split(","):
-            record = measure(kind, n, args.samples, args.seed)
-            record.update(
-                cpu_count=os.cpu_count(),
-                load_avg_1min=os.getloadavg()[0],
-                machine=platform.machine(),
-                version=__version__,
-            )
-            line = json.dumps(record)
-            print(line, flush=True)
-            if args.json:
-                with open(args.json, "a") as handle:
-                    handle.write(line + "\n")
+            emit(measure(kind, n, args.samples, args.seed), args.json)
     return 0
 
 

@@ -9,6 +9,11 @@ checkpoints. A run resumes from its last checkpoint: model, VecNormalize statist
 buffer and the number of timesteps done. :class:`TrainedPolicy` loads a saved policy and acts
 deterministically.
 
+Paths are randomized so the policy is not fitted to one: every reset of a racetrack sub-env
+draws a new track from the env RNG (``path_seed=None``), ``scenarios="sine,racetrack"`` mixes
+both across sub-envs, and ``sine_amplitude=(lo, hi)`` draws a new sine amplitude at every reset;
+soil friction, cohesion and density ranges are drawn at each reset too.
+
 The reward is the environment's own (``-dJ`` per step, J the paper's composite objective), so an
 RL return and the BO objective rank controllers alike; nothing here reshapes it.
 
@@ -115,9 +120,9 @@ class TrainResult:
     wall_s: float
 
 
-def _make_env_fn(args: Args, scenario: str, rank: int):
+def _make_env_fn(args: Args, scenario: str):
     """A picklable constructor of one sub-env (runs in the worker process under ``spawn``)."""
-    kwargs = args.env_kwargs(scenario, rank)
+    kwargs = args.env_kwargs(scenario)
     design = args.design_options()
 
     def make():
@@ -143,7 +148,7 @@ def build_vec_env(args: Args, seed: int):
 
     scenarios = args.scenario_list()
     env_fns = [
-        _make_env_fn(args, scenarios[rank % len(scenarios)], rank) for rank in range(args.n_envs)
+        _make_env_fn(args, scenarios[rank % len(scenarios)]) for rank in range(args.n_envs)
     ]
     if args.n_envs == 1:
         venv = DummyVecEnv(env_fns)

@@ -92,6 +92,8 @@ def compare(
     max_episode_time: float | None = None,
     arch: str | None = None,
     randomize: bool = False,
+    path_seed: int | None = None,
+    amplitude: float | None = None,
     progress: bool = False,
 ) -> list[EpisodeRecord]:
     """Evaluate ``policy`` and the PID on the same ``seeds``; RL then PID for each seed.
@@ -106,6 +108,8 @@ def compare(
         max_episode_time: time limit [s] (default: the policy's, else the scenario's).
         arch: Taichi backend (default: the policy's).
         randomize: draw the training soil randomization (default: the scenario's soil).
+        path_seed: fixed path seed (a racetrack); None draws it from each reset seed.
+        amplitude: sine amplitude [m] (default: the paper's 0.2 m).
         progress: show a tqdm bar over episodes.
     """
     import gymnasium as gym
@@ -125,6 +129,11 @@ def compare(
         kwargs["arch"] = arch
     if not randomize:
         kwargs["randomize"] = None
+    kwargs["path_seed"] = path_seed
+    if amplitude is not None:
+        if scenario != "sine":
+            raise ParameterError(f"amplitude={amplitude!r} applies to the sine scenario only")
+        kwargs["scenario_overrides"] = {"amplitude": amplitude}
     rl_options = train.design_options()
     if wheel is not None:
         rl_options["wheel"] = dict(wheel)

@@ -11,8 +11,6 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from rover_terrain_env._version import __version__
 from rover_terrain_env.fidelity import resolve_spacing
 from rover_terrain_env.validation import (
@@ -64,7 +62,7 @@ class Args:
     max_episode_time: float | None = None
     """simulated time limit of an episode [s] (None: the scenario's)"""
     sine_amplitude: tuple[float, float] | None = None
-    """range of the sine path amplitude [m]; each sine sub-env draws one (None: the paper's)"""
+    """range of the sine path amplitude [m]; every sine episode draws one (None: the paper's)"""
     randomize_friction: tuple[float, float] | None = None
     """range of the soil friction mu_s = mu_2 drawn at each reset (None: fixed)"""
     randomize_cohesion: tuple[float, float] | None = None
@@ -197,12 +195,11 @@ class Args:
         }
         return {key: values for key, values in given.items() if values}
 
-    def env_kwargs(self, scenario: str, rank: int | None = None) -> dict[str, Any]:
+    def env_kwargs(self, scenario: str) -> dict[str, Any]:
         """``gym.make`` kwargs of one sub-env that runs ``scenario``.
 
-        Every reset draws the path seed from the env RNG (a new racetrack each episode).
-        ``rank`` given and ``sine_amplitude`` set: a sine sub-env gets an amplitude drawn
-        uniformly from the range with the seed ``seed + rank`` (fixed for its lifetime).
+        Every reset draws the path seed from the env RNG (a new racetrack each episode) and,
+        with ``sine_amplitude`` set, a new sine amplitude from that range.
         """
         randomize = {
             name: tuple(interval)
@@ -213,10 +210,9 @@ class Args:
             )
             if interval is not None
         }
-        overrides = None
-        if scenario == "sine" and rank is not None and self.sine_amplitude is not None:
-            amplitude = np.random.default_rng(self.seed + rank).uniform(*self.sine_amplitude)
-            overrides = {"amplitude": float(amplitude)}
+        path = None
+        if scenario == "sine" and self.sine_amplitude is not None:
+            path = {"amplitude": tuple(self.sine_amplitude)}
         return {
             "scenario": scenario,
             "spacing": self.spacing,
@@ -226,7 +222,7 @@ class Args:
             "max_episode_time": self.max_episode_time,
             "randomize": randomize or None,
             "path_seed": None,
-            "scenario_overrides": overrides,
+            "path_randomization": path,
         }
 
     def to_json_dict(self) -> dict[str, Any]:

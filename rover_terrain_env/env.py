@@ -91,6 +91,9 @@ class RoverCRMEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       new one from the env RNG at each reset.
     - ``scenario_overrides=None``: scenario parameters, e.g. ``{"amplitude": 0.15}`` for sine
       (see ``rover_terrain_env.scenarios``).
+    - ``path_randomization=None``: ranges of path-only scenario parameters drawn from the env
+      RNG at each reset, e.g. ``{"amplitude": (0.1, 0.3)}`` [m] for sine (a curriculum over
+      paths; the terrain is kept).
 
     ## Reset options
 
@@ -161,10 +164,11 @@ class RoverCRMEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         weights: Mapping[str, float] | None = None,
         path_seed: int | None = 0,
         scenario_overrides: Mapping[str, Any] | None = None,
+        path_randomization: Mapping[str, Sequence[float]] | None = None,
     ) -> None:
         EzPickle.__init__(
             self, scenario, spacing, control, control_period, arch, render_mode, soil, gravity,
-            max_episode_time, randomize, weights, path_seed, scenario_overrides,
+            max_episode_time, randomize, weights, path_seed, scenario_overrides, path_randomization,
         )  # fmt: skip
         from rover_terrain_env.episode import RoverEpisode
         from rover_terrain_env.metrics import ObjectiveWeights
@@ -181,6 +185,7 @@ class RoverCRMEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self._base_soil = dict(soil or {})
         self._randomize = _check_randomize(randomize)
         self._path_seed = path_seed
+        self._path_randomization = _check_path_randomization(scenario, path_randomization)
         self._episode = RoverEpisode(
             scenario=scenario,
             spacing=self._spacing,
@@ -218,7 +223,13 @@ class RoverCRMEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         path_seed = self._path_seed
         if path_seed is None:
             path_seed = int(self.np_random.integers(0, 2**31 - 1))
-        self._episode.reset(wheel=wheel, pid=pid, seed=path_seed, soil=soil or None)
+        path = {
+            name: float(self.np_random.uniform(lo, hi))
+            for name, (lo, hi) in self._path_randomization.items()
+        }
+        self._episode.reset(
+            wheel=wheel, pid=pid, seed=path_seed, soil=soil or None, path_overrides=path
+        )
         self._terms = np.zeros(3)
         return self._observation(), self._info(reward_terms=np.zeros(3))
 
@@ -365,3 +376,20 @@ def _check_randomize(
             raise ParameterError(f"randomize.{name}=({lo}, {hi}) must have lo <= hi")
         ranges[name] = (lo, hi)
     return ranges
+
+
+def _check_path_randomization(
+    scenario: str, ranges: Mapping[str, Sequence[float]] | None
+) -> dict[str, tuple[float, float]]:
+    """Validated ``{name: (lo, hi)}`` ranges of the scenario's path-only parameters."""
+    from rover_terrain_env.scenarios import SCENARIOS
+
+    allowed = SCENARIOS[scenario].path_keys
+    checked: dict[str, tuple[float, float]] = {}
+    for name, bounds in (ranges or {}).items():
+        check_choice("path_randomization", name, allowed)
+        lo, hi = (check_range(f"path_randomization.{name}", b) for b in bounds)
+        if lo > hi:
+            raise ParameterError(f"path_randomization.{name}=({lo}, {hi}) must have lo <= hi")
+        checked[name] = (lo, hi)
+    return checked

@@ -32,7 +32,12 @@ from rover_terrain_env.metrics import (
     composite,
 )
 from rover_terrain_env.scenarios import PAPER_SOIL, SCENARIOS, RoverScenario, get_scenario
-from rover_terrain_env.validation import ParameterError, check_choice, check_range
+from rover_terrain_env.validation import (
+    ParameterError,
+    check_choice,
+    check_known_keys,
+    check_range,
+)
 
 FAILURES = ("diverged", "flipped", "stuck", "left_terrain", "timeout")
 #: chassis tilt (angle between its z axis and world up) that counts as flipped [rad]
@@ -207,6 +212,7 @@ class RoverEpisode:
         self.soil = as_soil(soil)
         self.scenario: RoverScenario = get_scenario(scenario, self.scenario_overrides, 0)
         self._scenario_seed = 0
+        self._path_overrides: dict[str, float] = {}
         self.terrain: Any = None
         self.rover: Any = None
         self.coupler: Coupler | None = None
@@ -265,7 +271,14 @@ class RoverEpisode:
         self._terrain_soil, self._terrain_wheel = self.soil, wheel
 
     # ------------------------------------------------------------------ episode API
-    def reset(self, wheel: Any = None, pid: Any = None, seed: int = 0, soil: Any = None) -> None:
+    def reset(
+        self,
+        wheel: Any = None,
+        pid: Any = None,
+        seed: int = 0,
+        soil: Any = None,
+        path_overrides: Mapping[str, float] | None = None,
+    ) -> None:
         """Start a new episode with this design.
 
         Args:
@@ -275,6 +288,9 @@ class RoverEpisode:
             seed: recorded with the result; for the racetrack it also picks the track.
             soil: soil parameters for this episode (dict or ``Soil``); None keeps the
                 current soil. A new soil rebuilds the terrain; a new wheel only its markers.
+            path_overrides: parameters that shape only the reference path for this episode
+                (the scenario's ``path_keys``, e.g. the sine ``amplitude``), on top of the
+                constructor's ``scenario_overrides``; the terrain is kept.
         """
         started = wallclock.perf_counter()
         wheel, _ = self.design_from_options(wheel, None)
@@ -283,6 +299,13 @@ class RoverEpisode:
             self.scenario = get_scenario(self.scenario_name, self.scenario_overrides, self.seed)
             self._scenario_seed = self.seed
             self.terrain = None
+        path_overrides = dict(path_overrides or {})
+        if path_overrides != self._path_overrides:
+            allowed = SCENARIOS[self.scenario_name].path_keys
+            check_known_keys("path_overrides", path_overrides, allowed)
+            merged = {**self.scenario_overrides, **path_overrides}
+            self.scenario = get_scenario(self.scenario_name, merged, self._scenario_seed)
+            self._path_overrides = path_overrides
         if soil is not None:
             self.soil = as_soil(soil)
         pid = as_pid(pid, self.scenario.default_pid)

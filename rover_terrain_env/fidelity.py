@@ -19,8 +19,13 @@ FIDELITY_PRESETS: dict[str, float] = {
 SPACING_RANGE: tuple[float, float] = (0.002, 0.1)
 
 
-def resolve_spacing(fidelity: float | str) -> float:
-    """Return the particle spacing [m] for a preset name or a number (a numeric string too)."""
+def resolve_spacing(fidelity: float | str, name: str = "spacing") -> float:
+    """Return the particle spacing [m] for a preset name or a number (a numeric string too).
+
+    Args:
+        fidelity: a key of :data:`FIDELITY_PRESETS` or a spacing in :data:`SPACING_RANGE` [m].
+        name: the parameter as the user wrote it, for the error message (e.g. ``"--spacing"``).
+    """
     if isinstance(fidelity, str):
         if fidelity in FIDELITY_PRESETS:
             return FIDELITY_PRESETS[fidelity]
@@ -29,7 +34,7 @@ def resolve_spacing(fidelity: float | str) -> float:
         except ValueError:
             names = ", ".join(FIDELITY_PRESETS)
             raise ParameterError(
-                f"spacing={fidelity!r} is neither a preset ({names}) nor a number in "
+                f"{name}={fidelity!r} is neither a preset ({names}) nor a number in "
                 f"[{SPACING_RANGE[0]}, {SPACING_RANGE[1]}] m"
             ) from None
-    return check_range("spacing", fidelity, *SPACING_RANGE, unit="m")
+    return check_range(name, fidelity, *SPACING_RANGE, unit="m")

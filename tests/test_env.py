@@ -159,3 +159,18 @@ def test_vector_env_with_per_env_designs():
         assert obs.shape == (2, len(OBS_NAMES)) and reward.shape == (2,)
     finally:
         envs.close()
+
+
+def test_path_randomization_draws_a_new_sine_each_reset_reproducibly():
+    """Amplitudes come from the env RNG: seeded resets repeat, unseeded ones differ."""
+    env = make(path_randomization={"amplitude": (0.1, 0.3)})
+    env.reset(seed=5)
+    first = np.abs(env.episode.scenario.reference[:, 1]).max()
+    env.reset()
+    second = np.abs(env.episode.scenario.reference[:, 1]).max()
+    env.reset(seed=5)
+    again = np.abs(env.episode.scenario.reference[:, 1]).max()
+    assert 0.1 <= first <= 0.3 and 0.1 <= second <= 0.3
+    assert first != second and first == again
+    with pytest.raises(ParameterError, match="path_randomization"):
+        make(path_randomization={"length": (1.0, 2.0)})

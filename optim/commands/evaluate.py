@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_choice("--scenario", args.scenario, SCENARIOS)
     check_choice("--arch", args.arch, ("auto", "cpu", "cuda"))
-    spacing = None if args.spacing is None else resolve_spacing(args.spacing)
+    spacing = None if args.spacing is None else resolve_spacing(args.spacing, "--spacing")
     overrides = parse_key_values("--override", args.override)
     with open_store(args.store) as store:
         designs = best_designs(store.frame(), args.study)

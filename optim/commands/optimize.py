@@ -79,7 +79,7 @@ def _options(args: argparse.Namespace) -> dict:
         "study": study,
         "budgets": budgets,
         "sobols": sobols,
-        "spacing": resolve_spacing(args.spacing),
+        "spacing": resolve_spacing(args.spacing, "--spacing"),
         "workers": check_int_range("--workers", _number("--workers", args.workers), 1, 4096),
         "seed": check_int_range("--seed", _number("--seed", args.seed), 0, 2**31 - 1),
         "executor": "dask" if args.scheduler else executor,

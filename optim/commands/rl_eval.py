@@ -11,7 +11,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from rover_terrain_env.validation import ParameterError, check_choice, parse_key_values
+from rover_terrain_env.validation import (
+    ParameterError,
+    check_choice,
+    check_int_range,
+    parse_key_values,
+)
 
 HELP = (
     "Compare a trained RL steering policy with the PID (given or BO-tuned gains) on the same seeds."
@@ -67,6 +72,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="draw the policy's training soil randomization (default: the scenario's soil)",
     )
     parser.add_argument(
+        "--path-seed",
+        type=int,
+        default=None,
+        help="fixed racetrack seed (default: a track drawn from each held-out seed)",
+    )
+    parser.add_argument(
+        "--amplitude", type=float, default=None, help="sine amplitude [m] (default: 0.2)"
+    )
+    parser.add_argument(
         "--out", default=None, help="output directory (default: <run dir>/eval_<scenario>)"
     )
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -102,8 +116,10 @@ def run(args: argparse.Namespace) -> int:
     if args.wheel is not None:
         design = WheelDesign.from_dict(parse_key_values("--wheel", args.wheel))
         wheel = design.check_study_bounds().to_dict()
+    if args.path_seed is not None:
+        check_int_range("--path-seed", args.path_seed, 0, 2**31 - 1)
     gains = _baseline_gains(args)
-    spacing = None if args.spacing is None else resolve_spacing(args.spacing)
+    spacing = None if args.spacing is None else resolve_spacing(args.spacing, "--spacing")
     if args.arch is not None:
         check_choice("--arch", args.arch, ("cpu", "cuda", "auto"))
     policy = TrainedPolicy(args.policy)
@@ -117,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
         max_episode_time=args.max_episode_time,
         arch=args.arch,
         randomize=args.randomize,
+        path_seed=args.path_seed,
+        amplitude=args.amplitude,
         progress=not args.no_progress and sys.stderr.isatty(),
     )
     out = Path(args.out) if args.out else run_directory(args.policy) / f"eval_{scenario}"

@@ -19,6 +19,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from rover_terrain_env.fidelity import resolve_spacing
 from rover_terrain_env.validation import (
     ParameterError,
     check_choice,
@@ -34,8 +35,6 @@ SCENARIO_NAMES = ("pull", "sine", "racetrack", "single-wheel")
 TERRAIN_KEYS = ("length", "width", "depth")
 RIG_KEYS = ("mass", "omega", "slope_deg", "slip")
 ARCHS = ("auto", "cpu", "cuda")
-#: spacing range accepted by the CLI [m] (5 mm is the paper's; 2 cm the CPU default)
-SPACING_RANGE = (0.002, 0.1)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -44,7 +43,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add("--scenario", default="pull", help="pull (default), sine, racetrack or single-wheel")
     add("--wheel", default="", help="wheel design r_o=..,w_r=..,g_r=..,n_g=..,alpha_g=.. [m, deg]")
     add("--pid", default="", help="steering gains kp=..,ki=..,kd=.. (default: the scenario's)")
-    add("--spacing", default="0.02", help="particle spacing d0 [m] (default 0.02)")
+    add(
+        "--spacing", default="coarse",
+        help="particle spacing d0 [m] or preset paper (0.005), medium (0.01), coarse (0.02)",
+    )  # fmt: skip
     add("--seed", default="0", help="seed (picks the racetrack; recorded) (default 0)")
     add("--json", dest="json_out", default=None, help="write the result object to this file")
     add("--plot", default=None, help="write a PNG of the run (top view with ruts / rig series)")
@@ -88,7 +90,7 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
         "scenario": scenario,
         "wheel": wheel,
         "pid": pid,
-        "spacing": check_range("--spacing", args.spacing, *SPACING_RANGE, unit="m"),
+        "spacing": resolve_spacing(args.spacing, "--spacing"),
         "seed": check_int_range("--seed", args.seed, 0, 2**31 - 1),
         "soil": soil,
         "overrides": overrides,

@@ -17,16 +17,18 @@ from rover_terrain_env.validation import check_choice
 
 @dataclass(frozen=True)
 class ScenarioEntry:
-    """A registered scenario: its parameter class and its builder."""
+    """A registered scenario: its parameter class, its builder, and the parameters that shape
+    only the reference path (changing them leaves the terrain as it is)."""
 
     params: type
     build: Callable[[Any, int], Any]
     rover: bool
+    path_keys: tuple[str, ...] = ()
 
 
 SCENARIOS: dict[str, ScenarioEntry] = {
     "pull": ScenarioEntry(pull.PullParams, pull.build, True),
-    "sine": ScenarioEntry(sine.SineParams, sine.build, True),
+    "sine": ScenarioEntry(sine.SineParams, sine.build, True, ("amplitude", "periods")),
     "racetrack": ScenarioEntry(racetrack.RacetrackParams, racetrack.build, True),
     "single-wheel": ScenarioEntry(single_wheel.SingleWheelParams, single_wheel.build, False),
 }

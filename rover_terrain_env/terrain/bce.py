@@ -14,6 +14,7 @@ soil neighbours gets zero velocity and stress.
 import taichi as ti
 
 from rover_terrain_env.terrain import params as par
+from rover_terrain_env.terrain.grid import list_end
 from rover_terrain_env.terrain.kernels import kernel_value
 from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6, vec6
 
@@ -28,7 +29,10 @@ def extrapolate_bce(
     src: I1,
     n: ti.i32,
     nbr_start: I1,
+    nbr_end: I1,
     nbr: I1,
+    moved: F1,
+    reach: ti.f32,
     marker_vel: V3,
     marker_acc: V3,
     marker_offset: ti.i32,
@@ -46,7 +50,7 @@ def extrapolate_bce(
             v_sum = ti.math.vec3(0.0)
             s_sum = vec6(0.0)
             r_sum = ti.math.vec3(0.0)
-            for p in range(nbr_start[i], nbr_start[i + 1]):
+            for p in range(nbr_start[i], list_end(i, nbr_start, nbr_end, moved, reach)):
                 j = nbr[p]
                 rij = xi - x[j]
                 r2 = rij.dot(rij)

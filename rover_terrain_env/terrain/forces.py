@@ -15,18 +15,21 @@ For every active soil particle i (sums over its neighbours j within 2h, BCE incl
   and/or PPST.
 
 For a rigid-body BCE marker k the same momentum and viscosity sums over its soil neighbours
-give a_k, and F_k = m a_k is the force of the soil on the body (§4.3); force and torque about
-the body origin are accumulated per body when ``wrench`` is 1 (the sums are zeroed
-first); ``reset_dt`` = 1 restarts the step-size reduction. The kernel also reduces the
-variable-step candidate min_i min(h/(c_s + max_j |h mu_ij|), sqrt(h/|a_i|)) (§3.2).
+give a_k, and F_k = m a_k is the force of the soil on the body (§4.3). Markers are evaluated
+only when ``wrench`` is 1 (the stage whose forces are reported);
+:mod:`rover_terrain_env.terrain.wrench` then reduces them to a force and a torque per body in
+a fixed order. ``reset_dt`` = 1 restarts the step-size
+reduction. The kernel also reduces the variable-step candidate
+min_i min(h/(c_s + max_j |h mu_ij|), sqrt(h/|a_i|)) (§3.2).
 """
 
 import taichi as ti
 
 from rover_terrain_env.terrain import params as par
+from rover_terrain_env.terrain.grid import list_end
 from rover_terrain_env.terrain.kernels import kernel_pair, kernel_value
 from rover_terrain_env.terrain.rheology import jaumann_rate, stress_dot
-from rover_terrain_env.terrain.state import B1, BODY, F1, I1, SOIL, V3, V6
+from rover_terrain_env.terrain.state import B1, BODY, F1, I1, SOIL, V3, V6, lower_to
 
 #: shifting codes (compile-time)
 SHIFT_CODES = {"none": 0, "xsph": 1, "ppst": 2, "ppst_xsph": 3}
@@ -41,13 +44,15 @@ _PPST_LIMIT = 0.05  # PPST shift speed at most 5 % of the particle speed [-]
 
 
 @ti.func
-def ppst_term(rij: ti.math.vec3, r: ti.f32, prm: F1) -> ti.math.vec3:
-    spacing = prm[par.PPST_SPACING]
+def ppst_term(
+    rij: ti.math.vec3, r: ti.f32, spacing: ti.f32, push: ti.f32, pull: ti.f32
+) -> ti.math.vec3:
+    """PPST shift direction of one pair (crm.md §2.9); spacing [m], push / pull [-]."""
     out = ti.math.vec3(0.0)
     if r < _PPST_RANGE * spacing:
-        overlap = (spacing - r) / spacing
-        beta = prm[par.PPST_PUSH] if overlap > 0.0 else prm[par.PPST_PULL]
-        out = beta * ti.max(overlap, _PPST_FLOOR) * rij / r
+        overlap = 1.0 - r * (1.0 / spacing)  # (spacing - r) / spacing; 1/spacing is hoisted
+        beta = push if overlap > 0.0 else pull
+        out = (beta * ti.max(overlap, _PPST_FLOOR) / r) * rij
     return out
 
 
@@ -65,20 +70,17 @@ def compute_rhs(
     rho: F1,
     typ: B1,
     act: B1,
-    src: I1,
     n: ti.i32,
     nbr_start: I1,
+    nbr_end: I1,
     nbr: I1,
+    moved: F1,
+    reach: ti.f32,
     acc: V3,
     dsig: V6,
     drho: F1,
     vs: V3,
     fs: B1,
-    marker_body: I1,
-    marker_offset: ti.i32,
-    body_state: ti.types.ndarray(dtype=ti.f32, ndim=2),
-    force: V3,
-    torque: V3,
     wrench: ti.i32,
     reset_dt: ti.i32,
     dt_min: F1,
@@ -102,15 +104,15 @@ def compute_rhs(
     min_dist = _MIN_DIST * h
     gravity = ti.math.vec3(prm[par.GX], prm[par.GY], prm[par.GZ])
     w_self = kernel_value(0.0, h, kind)
-    if wrench == 1:  # zero the per-body sums first (separate task, same launch)
-        for b in range(force.shape[0]):
-            force[b] = ti.math.vec3(0.0)
-            torque[b] = ti.math.vec3(0.0)
+    # read once: the compiler cannot hoist loads of prm past the stores of the loop
+    ppst_spacing = prm[par.PPST_SPACING]
+    ppst_push = prm[par.PPST_PUSH]
+    ppst_pull = prm[par.PPST_PULL]
     if reset_dt == 1:
         dt_min[0] = 1.0e30
     for i in range(n):
         t = ti.cast(typ[i], ti.i32)
-        if (t == SOIL and act[i] == 1) or t == BODY:
+        if (t == SOIL and act[i] == 1) or (t == BODY and wrench == 1):
             xi = x[i]
             vi = v[i]
             rhoi = rho[i]
@@ -126,7 +128,7 @@ def compute_rhs(
             xsph = ti.math.vec3(0.0)
             ppst = ti.math.vec3(0.0)
             mu_max = 0.0
-            for p in range(nbr_start[i], nbr_start[i + 1]):
+            for p in range(nbr_start[i], list_end(i, nbr_start, nbr_end, moved, reach)):
                 j = nbr[p]
                 rij = xi - x[j]
                 r2 = rij.dot(rij)
@@ -171,7 +173,7 @@ def compute_rhs(
                                         w * vij if ti.static(uniform) else m * w * mean_inv * vij
                                     )
                                 if ti.static(shifting >= 2):
-                                    ppst += ppst_term(rij, r, prm)
+                                    ppst += ppst_term(rij, r, ppst_spacing, ppst_push, ppst_pull)
             vol_i = m / rhoi
             if ti.static(uniform):
                 # rho_j = rho_i: every pair factor is a constant of particle i
@@ -204,11 +206,5 @@ def compute_rhs(
                 fs[i] = ti.cast(flag, ti.i8)
                 dt_cfl = h / (cs + mu_max)
                 dt_acc = ti.sqrt(h / ti.max(a.norm(), 1e-12))
-                ti.atomic_min(dt_min[0], ti.min(dt_cfl, dt_acc))
+                lower_to(dt_min, 0, ti.min(dt_cfl, dt_acc))
             acc[i] = a
-            if t == BODY and wrench == 1:
-                b = marker_body[src[i] - marker_offset]
-                origin = ti.math.vec3(body_state[b, 0], body_state[b, 1], body_state[b, 2])
-                f = m * a
-                ti.atomic_add(force[b], f)
-                ti.atomic_add(torque[b], (xi - origin).cross(f))

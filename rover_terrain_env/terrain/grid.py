@@ -3,7 +3,9 @@
 One rebuild (crm.md §1.4, done here with a counting sort instead of a radix sort):
 
 1. flag every stored particle active / extended-active (active-domain boxes) and give each
-   extended-active particle its linear cell key; count particles per cell with atomics;
+   extended-active particle its linear cell key; count particles per cell with atomics.
+   Walls join the extended set only within the list radius of a box: farther ones can be
+   the neighbour of no active soil particle (frozen soil has no list);
 2. exclusive scan of the counts -> ``cell_start`` (the other particles go to a final sentinel
    bin and are not gathered);
 3. scatter particle indices into their slots, then sort each cell's slots by storage index so
@@ -12,6 +14,9 @@ One rebuild (crm.md §1.4, done here with a counting sort instead of a radix sor
    (memory locality for the pair loops);
 5. build CSR neighbour lists within ``2h + skin`` by a count pass, a scan and a fill pass.
    BCE markers list only soil neighbours; frozen (extended but inactive) soil lists none.
+
+Between rebuilds, :func:`tighten_lists` moves the pairs that can come within 2h during the
+next step to the front of each list, so the pair loops skip most of the skin.
 
 Cells are cubes of half the list radius, searched +-2 cells around a particle's own cell.
 Particles outside the grid are clamped into the border cells, which keeps the search exact:
@@ -59,6 +64,7 @@ def flag_and_count(
     nbox: ti.i32,
     use_boxes: ti.i32,
     margin: ti.f32,
+    wall_margin: ti.f32,
     counts: I1,
 ):
     sentinel = dims[0] * dims[1] * dims[2]
@@ -75,9 +81,10 @@ def flag_and_count(
             is_ext = 0
             is_act = 0
             p = x[i]
+            reach = wall_margin if t == WALL else margin
             for b in range(nbox):
                 is_act = ti.max(is_act, inside(p, box_lo[b], box_hi[b]))
-                is_ext = ti.max(is_ext, inside(p, box_lo[b] - margin, box_hi[b] + margin))
+                is_ext = ti.max(is_ext, inside(p, box_lo[b] - reach, box_hi[b] + reach))
         if t == SOIL and is_act == 0:
             v[i] = ti.math.vec3(0.0)  # Chrono zeroes the velocity of inactive soil (crm.md §6)
         act[i] = ti.cast(is_act, ti.i8)
@@ -261,7 +268,36 @@ def fill_neighbors(
     radius2: ti.f32,
     nbr_start: I1,
     nbr: I1,
+    nbr_end: I1,
 ):
     for i in range(n):
         if needs_list(ti.cast(typ[i], ti.i32), ti.cast(act[i], ti.i32)) == 1:
             visit_neighbors(i, x, typ, lo, cell, dims, cell_start, radius2, nbr_start, nbr, True)
+        nbr_end[i] = nbr_start[i + 1]
+
+
+@ti.func
+def list_end(i: ti.i32, nbr_start: I1, nbr_end: I1, moved: F1, reach: ti.f32) -> ti.i32:
+    """End of the part of i's list a pair loop visits: the tightened front while the soil has
+    moved at most ``reach`` [m] since :func:`tighten_lists` (``moved[0]``), else all of it."""
+    end = nbr_end[i]
+    if moved[0] > reach:
+        end = nbr_start[i + 1]
+    return end
+
+
+@ti.kernel
+def tighten_lists(x: V3, n: ti.i32, nbr_start: I1, nbr: I1, nbr_end: I1, radius2: ti.f32):
+    """Reorder each list in place so the neighbours closer than sqrt(radius2) come first (in
+    their previous relative order) and set nbr_end to the end of that part."""
+    for i in range(n):
+        xi = x[i]
+        front = nbr_start[i]
+        for p in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr[p]
+            d = xi - x[j]
+            if d.dot(d) < radius2:
+                nbr[p] = nbr[front]
+                nbr[front] = j
+                front += 1
+        nbr_end[i] = front

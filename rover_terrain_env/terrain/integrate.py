@@ -9,7 +9,7 @@ import taichi as ti
 
 from rover_terrain_env.terrain import params as par
 from rover_terrain_env.terrain.rheology import return_map
-from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6
+from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6, raise_to
 
 BODY_STATE_WIDTH = 19
 
@@ -82,12 +82,17 @@ def rk2_stage(
     first: ti.i32,
     reset_density: ti.i32,
     prm: F1,
+    moved: F1,
 ):
     """One explicit sub-step from the saved state y0: y = y0 + dt f(current).
 
     Stage 1 (first = 1) saves y_n into y0 and steps dt/2; stage 2 steps the full dt from y_n
     with the midpoint derivatives, the position with the midpoint velocity (RK2 midpoint).
+    Stage 1 also records in ``moved[0]`` the largest soil displacement of the half step [m]
+    (the stage-2 pair loops check it against the tightened lists).
     """
+    if first == 1:
+        moved[0] = 0.0
     for i in range(n):
         if typ[i] == SOIL and act[i] == 1:
             if first == 1:
@@ -96,6 +101,8 @@ def rk2_stage(
                 sig0[i] = sig[i]
                 rho0[i] = rho[i]
             x[i] = x0[i] + dt * (v[i] + vs[i])
+            if first == 1:
+                raise_to(moved, 0, (x[i] - x0[i]).norm())
             v[i] = v0[i] + dt * acc[i]
             trial = sig0[i] + dt * dsig[i]
             sig[i] = return_map(trial, sig0[i], dt, ti.cast(fs[i], ti.i32), prm)
@@ -129,7 +136,8 @@ def check_state(
     """Count non-finite, too fast and escaped soil; escaped soil is frozen and marked.
 
     counts: [non-finite, too fast, escaped, sample index of each]; extremes: [max speed,
-    max displacement of soil and body markers since the last neighbour rebuild].
+    max displacement of active soil since the last neighbour rebuild] (body markers follow
+    their prescribed motion; the terrain bounds their displacement from the body poses).
     """
     limit = prm[par.SPEED_LIMIT]
     for k in range(6):  # runs before the particle loop (separate task, same launch)
@@ -148,8 +156,8 @@ def check_state(
                 counts[3] = src[i]
             else:
                 speed = vi.norm()
-                ti.atomic_max(extremes[0], speed)
-                ti.atomic_max(extremes[1], (xi - xr[i]).norm())
+                raise_to(extremes, 0, speed)
+                raise_to(extremes, 1, (xi - xr[i]).norm())
                 if speed > limit:
                     ti.atomic_add(counts[1], 1)
                     counts[4] = src[i]
@@ -158,8 +166,6 @@ def check_state(
                     counts[5] = src[i]
                     typ[i] = ti.cast(ESCAPED, ti.i8)
                     v[i] = ti.math.vec3(0.0)
-        elif typ[i] == BODY:
-            ti.atomic_max(extremes[1], (x[i] - xr[i]).norm())
 
 
 @ti.kernel

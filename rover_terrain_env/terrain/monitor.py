@@ -29,7 +29,8 @@ class DivergenceMonitor:
         self.speed_limit = speed_limit
         self.max_escaped = max_escaped
         self.escaped = 0
-        self.max_displacement = 0.0
+        self.max_speed = 0.0  # largest active soil speed of the last check [m/s]
+        self.max_displacement = 0.0  # largest soil displacement since the rebuild [m]
         self._counts = ti.ndarray(dtype=ti.i32, shape=6)
         self._extremes = ti.ndarray(dtype=ti.f32, shape=2)
         self._lo, self._hi = (ti.math.vec3(*b.astype(np.float32)) for b in domain)
@@ -37,7 +38,8 @@ class DivergenceMonitor:
     def check(self, work: WorkingArrays, n_work: int, prm: ti.Ndarray) -> tuple[str, int] | None:
         """Run the check; return (what diverged, storage index of one such particle) or None.
 
-        Also records the largest displacement since the last neighbour rebuild [m].
+        Also records the largest active soil speed [m/s] and displacement since the last
+        neighbour rebuild [m].
         """
         w = work
         check_state(
@@ -46,6 +48,7 @@ class DivergenceMonitor:
         )  # fmt: skip
         counts = self._counts.to_numpy()
         extremes = self._extremes.to_numpy()
+        self.max_speed = float(extremes[0])
         self.max_displacement = float(extremes[1])
         if counts[0]:
             return f"{counts[0]} soil particle(s) have non-finite position or velocity", int(

@@ -70,7 +70,8 @@ class NeighborSearch:
             store: canonical arrays (``store.n`` particles).
             work: working arrays; replaced by larger ones when they are too small.
             boxes: ``b x 2 x 3`` active boxes (lo, hi) [m], or None: every particle active.
-            margin: inflation of the boxes for the extended set [m].
+            margin: inflation of the boxes for the extended set of soil [m] (walls: the
+                list radius, or ``margin`` if that is smaller).
 
         Returns:
             (working arrays, number of working particles).
@@ -92,6 +93,7 @@ class NeighborSearch:
             nbox,
             0 if boxes is None else 1,
             margin,
+            min(margin, self.radius),
             self.counts,
         )
         self.scanner.exclusive(self.counts, self.num_cells + 2)
@@ -122,7 +124,7 @@ class NeighborSearch:
         grid.count_neighbors(work.x, work.typ, work.act, n_work, *args, work.nbr)
         pairs = self.scanner.exclusive(work.nbr_start, n_work + 1)
         work.grow_pairs(pairs)
-        grid.fill_neighbors(work.x, work.typ, work.act, n_work, *args, work.nbr)
+        grid.fill_neighbors(work.x, work.typ, work.act, n_work, *args, work.nbr, work.nbr_end)
         return work, n_work
 
     def nbytes(self) -> int:

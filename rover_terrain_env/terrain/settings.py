@@ -65,10 +65,15 @@ class SPHSettings:
             dt = variable_cfl * min_i min(h / (c_s + max_j |h mu_ij|), sqrt(h / |a_i|)),
             capped at the fixed dt (crm.md §3.2).
         variable_cfl: the factor of the variable rule [-]; 0.3 (Chrono HEAD).
-        rebuild_interval: neighbour lists are rebuilt every k steps [-]; 1 (Chrono default;
-            the paper code used 10). Lists built with a skin are also rebuilt early when any
-            particle has moved more than half the skin, so they never miss a pair.
-        neighbor_skin: extra search radius used when rebuild_interval > 1, as a fraction of h.
+        rebuild_interval: neighbour lists are rebuilt at least every k steps [-]; 1 (Chrono
+            default; the paper code used 10). Lists built with a skin are also rebuilt early
+            once two particles may together have moved more than the skin (soil from the
+            measured displacements, body markers from the body poses), so they never miss a
+            pair; the active boxes follow the bodies at each rebuild.
+        neighbor_skin: extra search radius used when rebuild_interval > 1, as a fraction of h;
+            0.15. For the rover (wheels at ~1 m/s and 10 rad/s, 2 cm) 0.3 with k = 10 was
+            fastest: lists live ~7 steps; a wider skin costs more in the pair loops than it
+            saves in rebuilds (candidates grow like (1 + skin/2)^3).
         active_margin: extended active box = active box inflated by this many h on every side
             [-]; 4 (2 * support radius / h, crm.md §6).
         speed_limit_factor: a soil particle faster than this times c_s counts as divergence.
@@ -76,7 +81,8 @@ class SPHSettings:
             particles has left the domain [m]; 0.5.
         max_escaped_fraction: more than this fraction of soil particles outside the domain
             raises TerrainDivergenceError [-]; 0.01.
-        check_interval: run the divergence check every this many steps [-]; 1.
+        check_interval: run the divergence check every this many steps [-]; 1. With
+            rebuild_interval > 1 it runs every step (it measures the displacements).
     """
 
     kernel: str = "wendland"

@@ -35,7 +35,7 @@ from rover_terrain_env.terrain import builders, output, passes
 from rover_terrain_env.terrain import params as par
 from rover_terrain_env.terrain.errors import TerrainDivergenceError
 from rover_terrain_env.terrain.forces import FREE_SURFACE_CODES, SHIFT_CODES
-from rover_terrain_env.terrain.grid import scatter_back
+from rover_terrain_env.terrain.grid import scatter_back, tighten_lists
 from rover_terrain_env.terrain.integrate import (
     BODY_STATE_WIDTH,
     damp_velocities,
@@ -56,10 +56,13 @@ from rover_terrain_env.terrain.state import (
     WorkingArrays,
     nbytes,
 )
+from rover_terrain_env.terrain.wrench import WrenchReducer
 from rover_terrain_env.validation import ParameterError, check_int_range, check_range
 
 DEFAULT_ACTIVE_BOX = (0.4, 0.4, 0.4)  # full size of the active box [m] (paper code, §4)
 _MIN_VARIABLE_DT = 1.0e-6  # floor of the variable step [s] (Chrono ChFsiSystem)
+_UNLIMITED = 1.0e30  # displacement limit that never switches to the whole lists [m]
+_TIGHT_FLOOR = 0.02  # least widening of the tightened lists, times h [-]
 
 
 def _vector3(name: str, value: Sequence[float]) -> np.ndarray:
@@ -127,6 +130,8 @@ class CRMTerrain:
         self._wall_lattice = np.zeros((0, 3), np.int64)
         self._body_markers: list[np.ndarray] = []
         self._body_host = np.zeros((0, BODY_STATE_WIDTH), np.float32)
+        self._poses_at_rebuild = np.zeros((0, 7))  # body pos + quat at the last rebuild
+        self._marker_radius = np.zeros(0)  # farthest marker from each body origin [m]
         # device state (built lazily)
         self._dirty = True
         self._store: StorageArrays | None = None
@@ -148,9 +153,9 @@ class CRMTerrain:
         self._everything_active = False
         self._last_boxes_on: bool | None = None
         self._body_dev = ti.ndarray(dtype=ti.f32, shape=(1, BODY_STATE_WIDTH))
-        self._force = ti.ndarray(dtype=ti.math.vec3, shape=1)
-        self._torque = ti.ndarray(dtype=ti.math.vec3, shape=1)
+        self._wrench = WrenchReducer([])
         self._dt_min = ti.ndarray(dtype=ti.f32, shape=1)
+        self._moved = ti.ndarray(dtype=ti.f32, shape=1)  # stage-1 soil displacement [m]
 
     # ------------------------------------------------------------------ building
     def add_soil_box(self, lo: Sequence[float], hi: Sequence[float]) -> int:
@@ -253,6 +258,9 @@ class CRMTerrain:
         store = StorageArrays(n_total)
         for name in ("x", "v", "sig", "rho", "typ"):
             getattr(store, name).from_numpy(host[name])
+        self._marker_radius = np.array(
+            [float(np.linalg.norm(local, axis=1).max()) for local in marker_list]
+        )
         markers = MarkerArrays(n_markers)
         if n_markers:
             markers.local.from_numpy(host["local"])
@@ -279,8 +287,7 @@ class CRMTerrain:
         self._work = WorkingArrays(capacity, initial_pair_capacity(capacity))
         nb = max(len(marker_list), 1)
         self._body_dev = ti.ndarray(dtype=ti.f32, shape=(nb, BODY_STATE_WIDTH))
-        self._force = ti.ndarray(dtype=ti.math.vec3, shape=nb)
-        self._torque = ti.ndarray(dtype=ti.math.vec3, shape=nb)
+        self._wrench = WrenchReducer([len(local) for local in marker_list])
         self._dirty = False
         self._working_valid = False
         self._storage_stale = False
@@ -350,8 +357,8 @@ class CRMTerrain:
             else:
                 n = len(self._body_markers)
                 self._wrench_cache = (
-                    self._force.to_numpy()[:n].astype(np.float64),
-                    self._torque.to_numpy()[:n].astype(np.float64),
+                    self._wrench.force.to_numpy()[:n].astype(np.float64),
+                    self._wrench.torque.to_numpy()[:n].astype(np.float64),
                 )
         force, torque = self._wrench_cache
         return force[b].copy(), torque[b].copy()
@@ -394,7 +401,10 @@ class CRMTerrain:
         self._work, self._n_work = self._search.rebuild(
             self._store, self._work, boxes, self.settings.active_margin * self.h
         )
+        self._wrench.reindex(self._work.typ, self._work.src, self._n_work, self._marker_offset)
         self._last_boxes_on = boxes is not None
+        self._poses_at_rebuild = self._body_host[:, 0:7].astype(np.float64)
+        self._monitor.max_displacement = 0.0
         self.neighbor_rebuilds += 1
         self._working_valid = True
         self._force_rebuild = False
@@ -416,7 +426,53 @@ class CRMTerrain:
         if self._since_rebuild >= self.settings.rebuild_interval:
             return True
         boxes_on = self._boxes() is not None
-        return boxes_on != self._last_boxes_on
+        return boxes_on != self._last_boxes_on or not self._pairs_within_skin()
+
+    def _tighten(self) -> float:
+        """Put the pairs that may come within 2h during this step first in each list.
+
+        The front holds the pairs closer than 2h + delta now, delta = 2 dt v_max + 0.02 h
+        (v_max: fastest active soil at the end of the last step). The stage-1 pass sees the
+        current positions, so the front is exact for it; markers and walls keep their
+        positions during the step, so the stage-2 pass may use the front while the soil
+        has moved at most delta / 2 in the first half step (checked on the device, else the
+        whole lists are used). Returns that limit [m] (unlimited without a skin).
+        """
+        if self.settings.skin <= 0.0:
+            return _UNLIMITED
+        delta = 2.0 * self.dt * self._monitor.max_speed + _TIGHT_FLOOR * self.h
+        w = self._work
+        radius2 = (SUPPORT_OVER_H * self.h + delta) ** 2
+        tighten_lists(w.x, self._n_work, w.nbr_start, w.nbr, w.nbr_end, radius2)
+        return 0.5 * delta
+
+    def _pairs_within_skin(self) -> bool:
+        """Whether the lists still hold every pair closer than 2h.
+
+        A pair missing from lists of radius 2h + s can come closer than 2h only if the two
+        particles together moved more than s since the rebuild. Soil moved at most the
+        displacement of the last check plus one step at its largest speed (this step's
+        stages); a marker at most the shift of its body origin plus the chord of the body's
+        rotation at the farthest marker, 2 r_max sin(angle / 2) (exact from the poses
+        already placed for this step). Walls do not move.
+        """
+        skin = self.settings.skin * self.h
+        soil = self._monitor.max_displacement + self.dt * self._monitor.max_speed
+        return 2.0 * soil <= skin and soil + self._marker_displacement_bound() <= skin
+
+    def _marker_displacement_bound(self) -> float:
+        """Largest displacement of any body marker since the last rebuild [m] (bound)."""
+        if not len(self._body_markers):
+            return 0.0
+        now = self._body_host[:, 0:7].astype(np.float64)
+        then = self._poses_at_rebuild
+        shift = np.linalg.norm(now[:, 0:3] - then[:, 0:3], axis=1)
+        q, q0 = now[:, 3:7], then[:, 3:7]
+        sign = np.where(np.sum(q * q0, axis=1) < 0.0, -1.0, 1.0)[:, None]  # q ~ -q
+        gap2 = np.sum((sign * q - q0) ** 2, axis=1)  # |q - q0|^2 = 2 (1 - cos(angle / 2))
+        one_minus_cos = np.clip(0.5 * gap2, 0.0, 1.0)
+        sin_half = np.sqrt(one_minus_cos * (2.0 - one_minus_cos))
+        return float(np.max(shift + 2.0 * self._marker_radius * sin_half))
 
     def step(self) -> None:
         """Advance the soil by one RK2 (midpoint) step of ``self.dt`` seconds.
@@ -427,35 +483,35 @@ class CRMTerrain:
         """
         self._ensure_built()
         self._upload_bodies()
+        reach = _UNLIMITED  # lists as built: valid for the whole step
         if self._needs_rebuild():
             self._rebuild()
-        elif self._markers.m:
+        else:
             w = self._work
-            refresh_markers(w.typ, w.src, self._n_work, self._store.x, w.x)
+            if self._markers.m:
+                refresh_markers(w.typ, w.src, self._n_work, self._store.x, w.x)
+            reach = self._tighten()
         dt = self.dt
         w, n, reset = self._work, self._n_work, self.settings.density_reset
         pass_args = (self._markers, self._marker_offset, self._prm, self._body_dev)
-        passes.force_pass(w, n, *pass_args, None, self._dt_min, self._codes)
-        passes.update(w, n, 0.5 * dt, True, reset, self._prm)
-        passes.force_pass(w, n, *pass_args, (self._force, self._torque), self._dt_min, self._codes)
-        passes.update(w, n, dt, False, reset, self._prm)
+        codes, moved = self._codes, self._moved
+        passes.force_pass(w, n, *pass_args, None, self._dt_min, codes, moved, _UNLIMITED)
+        passes.update(w, n, 0.5 * dt, True, reset, self._prm, moved)
+        passes.force_pass(w, n, *pass_args, self._wrench, self._dt_min, codes, moved, reach)
+        passes.update(w, n, dt, False, reset, self._prm, moved)
         self._storage_stale = True
         self._wrench_cache = None
         self.time += dt
         self._steps += 1
         self._since_rebuild += 1
-        if self._steps % self.settings.check_interval == 0:
-            self._check()
+        if self.settings.skin > 0.0 or self._steps % self.settings.check_interval == 0:
+            self._check()  # reused lists need the soil displacement after every step
         if self.settings.variable_time_step:
             candidate = float(self._dt_min.to_numpy()[0]) * self.settings.variable_cfl
             self.dt = min(self._fixed_dt, max(_MIN_VARIABLE_DT, candidate))
 
     def _check(self) -> None:
         found = self._monitor.check(self._work, self._n_work, self._prm)
-        if self.settings.skin > 0.0:
-            self._force_rebuild |= (
-                self._monitor.max_displacement > 0.5 * self.settings.skin * self.h
-            )
         if found is not None:
             self._diverged(*found)
 
@@ -611,5 +667,5 @@ class CRMTerrain:
         """Bytes of device memory held by this terrain's arrays."""
         self._ensure_built()
         total = nbytes(self._store.arrays()) + nbytes(self._work.arrays())
-        total += nbytes(self._markers.arrays()) + self._search.nbytes()
+        total += nbytes(self._markers.arrays()) + self._search.nbytes() + self._wrench.nbytes()
         return total

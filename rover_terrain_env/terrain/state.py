@@ -87,7 +87,8 @@ class WorkingArrays:
     the start of the RK2 step; acc [m/s^2], dsig [Pa/s], drho [kg/m^3/s] the time derivatives;
     vs the shifting velocity [m/s]; fs the free-surface flag; src the storage index; xr the
     position at the last neighbour rebuild [m]; nbr_start (``capacity + 1``) and nbr the CSR
-    neighbour list.
+    neighbour list; nbr_end the end of the part of each list the pair loops use (the pairs
+    within the step radius come first, see ``grid.tighten_lists``).
     """
 
     def __init__(self, capacity: int, pair_capacity: int) -> None:
@@ -100,6 +101,7 @@ class WorkingArrays:
         self.typ, self.act, self.fs = (_scalar(n, ti.i8) for _ in range(3))
         self.src = _scalar(n, ti.i32)
         self.nbr_start = _scalar(n + 1, ti.i32)
+        self.nbr_end = _scalar(n, ti.i32)
         self.pair_capacity = pair_capacity
         self.nbr = _scalar(pair_capacity, ti.i32)
 
@@ -129,9 +131,26 @@ class WorkingArrays:
             "fs",
             "src",
             "nbr_start",
+            "nbr_end",
             "nbr",
         )
         return {k: getattr(self, k) for k in names}
+
+
+@ti.func
+def raise_to(target: ti.template(), index: ti.i32, value: ti.f32):
+    """target[index] = max(target[index], value), with an atomic only when the value may
+    raise it: the plain read keeps the cache line shared, so a reduction over many particles
+    into one entry does not serialise the threads (same result as a bare atomic_max)."""
+    if value > target[index]:
+        ti.atomic_max(target[index], value)
+
+
+@ti.func
+def lower_to(target: ti.template(), index: ti.i32, value: ti.f32):
+    """target[index] = min(target[index], value); see :func:`raise_to`."""
+    if value < target[index]:
+        ti.atomic_min(target[index], value)
 
 
 # Kernel argument annotations for the arrays above.

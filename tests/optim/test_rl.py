@@ -73,8 +73,15 @@ def test_env_kwargs_carry_the_run_settings_and_only_the_given_randomization():
     assert kwargs["spacing"] == 0.04 and kwargs["control"] == "pid"
     assert kwargs["max_episode_time"] == 2.0
     assert kwargs["randomize"] == {"cohesion": (0.0, 200.0)}
+    assert kwargs["path_seed"] is None  # each reset draws a new racetrack from the env RNG
     assert Args().env_kwargs("sine")["randomize"] is None
+    assert Args().env_kwargs("sine")["path_randomization"] is None  # the paper's sine
 
+
+def test_sine_amplitude_range_becomes_the_envs_per_reset_path_randomization():
+    args = Args(sine_amplitude=(0.1, 0.3), seed=4)
+    assert args.env_kwargs("sine")["path_randomization"] == {"amplitude": (0.1, 0.3)}
+    assert args.env_kwargs("racetrack")["path_randomization"] is None
 
 def test_json_round_trip_restores_tuples_and_rejects_unknown_keys():
     args = Args(net_arch=(32, 16), randomize_density=(1500.0, 1800.0), seed=7)
@@ -270,6 +277,7 @@ def test_two_spawned_processes_train_on_sine_and_racetrack(tmp_path):
             self.kinds = type(self.training_env.unwrapped).__name__
             specs = self.training_env.get_attr("spec")
             self.scenarios = [spec.kwargs["scenario"] for spec in specs]
+            self.path_seeds = [spec.kwargs["path_seed"] for spec in specs]
             self.designs = self.training_env.get_attr("design_options")
 
         def _on_step(self) -> bool:
@@ -282,4 +290,5 @@ def test_two_spawned_processes_train_on_sine_and_racetrack(tmp_path):
     assert result.num_timesteps == 64
     assert recorder.kinds == "SubprocVecEnv"
     assert recorder.scenarios == ["sine", "racetrack"]
+    assert recorder.path_seeds == [None, None]  # tracks drawn from each sub-env's RNG
     assert recorder.designs == [{"pid": {"kp": 4.0}}] * 2

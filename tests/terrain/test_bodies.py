@@ -122,3 +122,36 @@ def test_reused_neighbor_lists_match_every_step_rebuild(settled_bed):
     assert np.abs(x1 - state.x).max() > 0.1 * SPACING
     assert np.abs(xk - x1).max() < 1e-4 * SPACING
     np.testing.assert_allclose(fk, f1, atol=1e-3 * np.abs(f1).max())
+
+
+def test_reused_lists_follow_a_rolling_body(settled_bed):
+    """A block that slides at 0.5 m/s and spins at 20 rad/s about z while it sinks into the
+    bed moves its markers (farthest at 6.4 cm) by up to ~0.8 mm per step, so the 0.15 h skin
+    (3.6 mm) lasts ~4 steps, fewer than k = 10. The lists must then be rebuilt early from the
+    body poses (the early rebuilds are counted), and the run equals the k = 1 run up to float32
+    rounding of sums taken in another order: < 1e-4 d0 in positions after 60 steps, < 1e-3 of
+    the block force."""
+    from rover_terrain_env.terrain import SPHSettings
+
+    state, _ = settled_bed
+    spin, speed = 20.0, 0.5
+    results = []
+    for settings in (SPHSettings(), SPHSettings(rebuild_interval=10)):
+        terrain = make_bed(settings=settings)
+        body = terrain.add_body(block_markers((0.08, 0.08, 0.06), SPACING))
+        terrain.restore(state)
+        z = BED_HI[2] + 0.5 * SPACING + 0.03
+        for k in range(60):
+            z -= 0.3 * terrain.dt
+            t = k * terrain.dt
+            pos = (0.15 + speed * t, 0.2, z)
+            terrain.set_body_state(
+                body, pos, _quat_about_z(spin * t), (speed, 0, -0.3), (0, 0, spin)
+            )
+            terrain.step()
+        results.append((terrain.positions(), terrain.body_wrench(body)[0], terrain))
+    (x1, f1, _), (xk, fk, reused) = results
+    assert 60 / 10 < reused.neighbor_rebuilds < 60  # early rebuilds, yet lists were reused
+    assert np.abs(x1 - state.x).max() > 0.1 * SPACING
+    assert np.abs(xk - x1).max() < 1e-4 * SPACING
+    np.testing.assert_allclose(fk, f1, atol=1e-3 * np.abs(f1).max())

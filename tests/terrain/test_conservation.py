@@ -79,9 +79,9 @@ def test_symmetric_indentation_stays_symmetric():
 
 
 def test_same_input_gives_identical_results(settled_bed):
-    """Two runs from the same state give bit-identical soil (cells are sorted by particle
-    index, so every sum has a fixed order). The body force is summed with float32 atomics
-    over markers, whose order may vary: it agrees to 1e-5 (rounding of ~100 terms)."""
+    """Two runs from the same state give bit-identical soil and body wrench: cells are sorted
+    by particle index, so every pair sum has a fixed order, and the wrench is reduced per body
+    serially in working order (no float atomics)."""
     state, _ = settled_bed
     runs = []
     for _ in range(2):
@@ -92,6 +92,7 @@ def test_same_input_gives_identical_results(settled_bed):
             z = BED_HI[2] + 0.02 - 0.2 * k * terrain.dt
             terrain.set_body_state(body, (0.2, 0.2, z), (1, 0, 0, 0), (0.1, 0, -0.2), (0, 1, 0))
             terrain.step()
-        runs.append((terrain.positions(), terrain.body_wrench(body)[0]))
-    np.testing.assert_array_equal(runs[0][0], runs[1][0])
-    np.testing.assert_allclose(runs[0][1], runs[1][1], rtol=1e-5, atol=1e-6)
+        runs.append((terrain.positions(), *terrain.body_wrench(body)))
+    assert np.abs(runs[0][1]).max() > 1.0  # the block is in contact
+    for first, second in zip(runs[0], runs[1], strict=True):
+        np.testing.assert_array_equal(first, second)
