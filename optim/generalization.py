@@ -21,11 +21,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
 from optim.space import PID_PARAMS, WHEEL_PARAMS
+from optim.store import best_trial
 from optim.tables import markdown_table
 from rover_terrain_env._version import __version__
 from rover_terrain_env.validation import ParameterError
@@ -92,11 +92,9 @@ def best_designs(trials: pd.DataFrame, studies: Sequence[str] | None = None) -> 
         rows = trials[trials["study"] == study]
         stages = sorted(int(s) for s in rows["stage"].unique())
         for stage in stages:
-            done = rows[(rows["stage"] == stage) & (rows["status"] == "ok")]
-            done = done[np.isfinite(done["objective"].astype(float))]
-            if done.empty:
+            best = best_trial(rows[rows["stage"] == stage])
+            if best is None:
                 continue
-            best = done.loc[done["objective"].astype(float).idxmin()]
             wheel = {name: float(best[name]) for name in WHEEL_PARAMS}
             wheel["n_g"] = round(wheel["n_g"])
             designs.append(

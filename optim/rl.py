@@ -147,9 +147,7 @@ def build_vec_env(args: Args, seed: int):
     )
 
     scenarios = args.scenario_list()
-    env_fns = [
-        _make_env_fn(args, scenarios[rank % len(scenarios)]) for rank in range(args.n_envs)
-    ]
+    env_fns = [_make_env_fn(args, scenarios[rank % len(scenarios)]) for rank in range(args.n_envs)]
     if args.n_envs == 1:
         venv = DummyVecEnv(env_fns)
     else:

@@ -204,14 +204,26 @@ def summary_frame(episodes: pd.DataFrame) -> pd.DataFrame:
 
 def summary_markdown(summary: pd.DataFrame) -> str:
     """The summary as a Markdown table, each metric as ``mean ± std`` (std over ok episodes)."""
-    header = "| controller | ok / episodes | " + " | ".join(METRICS.values()) + " |"
-    lines = [header, "|---" * (2 + len(METRICS)) + "|"]
-    for row in summary.to_dict("records"):
-        cells = [_mean_spread(row[f"{name}_mean"], row[f"{name}_std"]) for name in METRICS]
-        lines.append(
-            f"| {row['controller']} | {row['ok']} / {row['episodes']} | " + " | ".join(cells) + " |"
-        )
-    return "\n".join(lines) + "\n"
+    from optim.tables import markdown_table
+
+    display = pd.DataFrame(
+        {
+            "controller": summary["controller"],
+            "ok / episodes": [
+                f"{ok} / {n}" for ok, n in zip(summary["ok"], summary["episodes"], strict=True)
+            ],
+            **{
+                label: [
+                    _mean_spread(mean, std)
+                    for mean, std in zip(
+                        summary[f"{name}_mean"], summary[f"{name}_std"], strict=True
+                    )
+                ]
+                for name, label in METRICS.items()
+            },
+        }
+    )
+    return markdown_table(display) + "\n"
 
 
 def _mean_spread(mean: float, std: float) -> str:

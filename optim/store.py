@@ -20,6 +20,9 @@ from collections.abc import Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 from optim.space import ALL_PARAMS, PID_PARAMS
 
 METRIC_COLUMNS: tuple[str, ...] = ("time_s", "rms_error_m", "mean_power_w", "side_slip_rms_rad")
@@ -67,6 +70,17 @@ def _number(value: float | None) -> float | None:
         return None
     value = float(value)
     return value if math.isfinite(value) else None
+
+
+def best_trial(trials: pd.DataFrame) -> pd.Series | None:
+    """The row of ``trials`` (rows of :meth:`TrialStore.frame`) with the lowest finite
+    objective among the ``ok`` trials, or None when there is none."""
+    ok = trials[trials["status"] == "ok"]
+    objective = pd.to_numeric(ok["objective"], errors="coerce")
+    objective = objective[np.isfinite(objective)]
+    if objective.empty:
+        return None
+    return ok.loc[objective.idxmin()]
 
 
 class TrialStore:

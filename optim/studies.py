@@ -43,7 +43,7 @@ from optim.bo import BOSettings, CandidateGenerator
 from optim.executors import EvaluationPool
 from optim.objectives import EnvironmentObjective, Weights
 from optim.space import ALL_PARAMS, PID_PARAMS, WHEEL_PARAMS, DesignSpace
-from optim.store import TrialStore
+from optim.store import TrialStore, best_trial
 from rover_terrain_env.validation import ParameterError, check_choice
 
 #: builds the objective of a stage from its scenario and weights
@@ -258,9 +258,9 @@ def best_of_stage(store: TrialStore, study: str, stage: int) -> StageResult:
     failed = int((~frame["status"].isin(["ok", "pending"])).sum())
     first = ok[ok["trial_index"] == 0]["objective"]
     start = float(first.iloc[0]) if len(first) else math.nan
-    if ok.empty:
+    row = best_trial(frame)
+    if row is None:
         return StageResult(study, stage, None, math.nan, len(frame), failed, start)
-    row = ok.loc[ok["objective"].idxmin()]
     design = {p: float(row[p]) for p in ALL_PARAMS}
     return StageResult(study, stage, design, float(row["objective"]), len(frame), failed, start)
 

@@ -24,7 +24,6 @@ import numpy as np
 import pytest
 from scipy.stats import qmc
 from sklearn.base import BaseEstimator, RegressorMixin
-from threadpoolctl import threadpool_limits
 
 from optim.sensitivity import (
     DependenceCurves,
@@ -38,13 +37,6 @@ from optim.surrogates import make_surrogate
 from rover_terrain_env.validation import ParameterError
 
 ISHIGAMI_A, ISHIGAMI_B = 7.0, 0.1
-
-
-@pytest.fixture(autouse=True)
-def _one_blas_thread():
-    """Small matrices: BLAS threads only add contention on the shared test machine."""
-    with threadpool_limits(1):
-        yield
 
 
 def _ishigami(X: np.ndarray) -> np.ndarray:

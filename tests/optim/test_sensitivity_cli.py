@@ -5,20 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from threadpoolctl import threadpool_limits
 
 from optim.space import PAPER_FIXED_GAINS, DesignSpace
 from optim.store import TrialStore
 from rover_terrain_env.cli import main
 
 FAST = ["--surrogates", "gp", "--samples", "1000", "--no-progress"]
-
-
-@pytest.fixture(autouse=True)
-def _one_blas_thread():
-    """Small matrices: BLAS threads only add contention on the shared test machine."""
-    with threadpool_limits(1):
-        yield
 
 
 def _wheel_time(p: dict[str, float]) -> float:

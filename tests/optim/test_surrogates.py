@@ -5,17 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.stats import qmc
-from threadpoolctl import threadpool_limits
 
 from optim.surrogates import CappedGaussianProcess, fit_best_surrogate, make_surrogate
 from rover_terrain_env.validation import ParameterError
-
-
-@pytest.fixture(autouse=True)
-def _one_blas_thread():
-    """Small matrices: BLAS threads only add contention on the shared test machine."""
-    with threadpool_limits(1):
-        yield
 
 
 def _plane(X: np.ndarray) -> np.ndarray:
