@@ -59,6 +59,13 @@ TRAJECTORY_KEYS = (
 )  # fmt: skip
 
 
+#: neighbour lists of rover episodes are reused for up to this many SPH steps (the paper's
+#: code: ``num_proximity_search_steps = 10``), with a skin that triggers an earlier rebuild
+ROVER_REBUILD_INTERVAL = 10
+#: neighbour-list skin [h]: fastest of 0.2-0.7 on the pull episode at 2 cm (terrain benchmark)
+ROVER_NEIGHBOR_SKIN = 0.3
+
+
 def _finite_or_none(value: float) -> float | None:
     return float(value) if value is not None and math.isfinite(value) else None
 
@@ -167,7 +174,8 @@ class RoverEpisode:
         scenario_overrides: named scenario parameters to change (see the scenario's Params).
         objective: "paper" or "code" constants, or an ``ObjectiveConstants``.
         coupling: exchange interval and vehicle substeps.
-        sph_settings: terrain ``SPHSettings`` (default the terrain's).
+        sph_settings: terrain ``SPHSettings`` (default: the terrain defaults with neighbour
+            lists reused for ``ROVER_REBUILD_INTERVAL`` steps, skin ``ROVER_NEIGHBOR_SKIN``).
         control_period: driver and metric period [s]; default the scenario's (10 ms).
     """
 
@@ -247,13 +255,16 @@ class RoverEpisode:
         self.rover = Rover(wheel=wheel, timestep=dt, ground="none", gravity=self.gravity)
 
     def _build_terrain(self, wheel: Any) -> None:
-        from rover_terrain_env.terrain import CRMTerrain
+        from rover_terrain_env.terrain import CRMTerrain, SPHSettings
         from rover_terrain_env.vehicle import wheel_markers
 
-        kwargs = {"settings": self.sph_settings} if self.sph_settings is not None else {}
-        terrain = CRMTerrain(
-            soil=self.soil, spacing=self.spacing, gravity=self.gravity, arch=self.arch, **kwargs
+        settings = self.sph_settings or SPHSettings(
+            rebuild_interval=ROVER_REBUILD_INTERVAL, neighbor_skin=ROVER_NEIGHBOR_SKIN
         )
+        terrain = CRMTerrain(
+            soil=self.soil, spacing=self.spacing, gravity=self.gravity, arch=self.arch,
+            settings=settings,
+        )  # fmt: skip
         self.scenario.build_terrain(terrain)
         markers = wheel_markers(wheel, self.spacing)
         bodies = [terrain.add_body(markers) for _ in range(4)]

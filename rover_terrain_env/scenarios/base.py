@@ -131,7 +131,22 @@ class RoverScenario:
 
 
 @dataclass(frozen=True, kw_only=True)
-class PatchParams:
+class DriveParams:
+    """Driver and drawbar numbers shared by the rover scenarios (``wheelopt-code.md`` §3, §5):
+    look-ahead [m], target speed [m/s], the driver's start delay and ramp [s], and the 25 N
+    tether switched on after ``drawbar_delay_s`` with a ``drawbar_ramp_s`` ramp."""
+
+    lookahead_m: float = 0.5
+    target_speed_mps: float = 3.0
+    zero_duration_s: float = 0.5
+    ramp_duration_s: float = 2.0
+    drawbar_force_n: float = 25.0
+    drawbar_delay_s: float = 1.0
+    drawbar_ramp_s: float = 0.1
+
+
+@dataclass(frozen=True, kw_only=True)
+class PatchParams(DriveParams):
     """Numbers shared by the scenarios on a straight soil patch (pull and sine).
 
     The patch spans x in [0, length], y in [-width/2, width/2], soil z in [0, depth], inside a
@@ -145,13 +160,6 @@ class PatchParams:
     start_x: float = 0.5
     path_start_offset: float = 0.1
     goal_margin: float = 1.0
-    lookahead_m: float = 0.5
-    target_speed_mps: float = 3.0
-    zero_duration_s: float = 0.5
-    ramp_duration_s: float = 2.0
-    drawbar_force_n: float = 25.0
-    drawbar_delay_s: float = 1.0
-    drawbar_ramp_s: float = 0.1
     anchor_x: float = 0.0
     max_time_s: float = 6.0
     control_period_s: float = 0.01

@@ -25,6 +25,7 @@ from rover_terrain_env.control import BezierPath, FollowerSettings, PIDGains
 from rover_terrain_env.metrics import ObjectiveWeights
 from rover_terrain_env.scenarios.base import (
     DrawbarLoad,
+    DriveParams,
     RoverScenario,
     corridor_contains,
     heading_of,
@@ -33,7 +34,7 @@ from rover_terrain_env.validation import ParameterError, check_int_range, check_
 
 
 @dataclass(frozen=True, kw_only=True)
-class RacetrackParams:
+class RacetrackParams(DriveParams):
     """Every number of the racetrack test (lengths m, times s, speeds m/s)."""
 
     length: float = 10.0
@@ -49,13 +50,6 @@ class RacetrackParams:
     goal_radius: float = 0.5
     knot_stride: int = 10
     handle_length: float = 0.25
-    lookahead_m: float = 0.5
-    target_speed_mps: float = 3.0
-    zero_duration_s: float = 0.5
-    ramp_duration_s: float = 2.0
-    drawbar_force_n: float = 25.0
-    drawbar_delay_s: float = 1.0
-    drawbar_ramp_s: float = 0.1
     anchor_back: float = 0.5
     control_period_s: float = 0.01
     active_domain_m: float = 0.6

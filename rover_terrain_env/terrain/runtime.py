@@ -12,7 +12,9 @@ CPU; ``"cpu"`` and ``"cuda"`` force one. When ``arch="auto"`` and the environmen
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
 
 import taichi as ti
 
@@ -56,13 +58,14 @@ def ensure_taichi(arch: str = "auto") -> str:
         _active_arch = "cuda" if ti.lang.impl.current_cfg().arch == ti.cuda else "cpu"
     wanted = resolve_arch(arch) if _active_arch is None or arch != "auto" else _active_arch
     if _active_arch is None:
-        ti.init(
-            arch=ti.cuda if wanted == "cuda" else ti.cpu,
-            default_fp=ti.f32,
-            default_ip=ti.i32,
-            offline_cache=True,
-            log_level=ti.WARN,
-        )
+        with contextlib.redirect_stdout(sys.stderr):  # "Starting on arch=..." is printed
+            ti.init(
+                arch=ti.cuda if wanted == "cuda" else ti.cpu,
+                default_fp=ti.f32,
+                default_ip=ti.i32,
+                offline_cache=True,
+                log_level=ti.WARN,
+            )
         _active_arch = wanted
     elif wanted != _active_arch:
         raise ParameterError(
