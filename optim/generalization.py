@@ -25,7 +25,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from optim.space import PID_PARAMS, WHEEL_PARAMS
-from optim.store import best_trial
+from optim.store import best_trial, nan_if_none
 from optim.tables import markdown_table
 from rover_terrain_env._version import __version__
 from rover_terrain_env.validation import ParameterError
@@ -158,16 +158,14 @@ def run_designs(
             | design.pid
             | {"train_objective": design.objective, "scenario": scenario, "seed": seed}
             | {"spacing": run_spacing, "status": result["status"]}
-            | {key: _number(result.get(key)) for key in (*COMPARISON_COLUMNS, "side_slip_rms_rad")}
-            | {"objective": _number(result.get("objective")), "wall_s": result.get("wall_s")}
+            | {
+                key: nan_if_none(result.get(key))
+                for key in (*COMPARISON_COLUMNS, "side_slip_rms_rad")
+            }
+            | {"objective": nan_if_none(result.get("objective")), "wall_s": result.get("wall_s")}
             | {"version": result.get("version", __version__)}
         )
     return pd.DataFrame(rows)
-
-
-def _number(value: object) -> float:
-    """JSON-style None (a failed run's missing value) becomes NaN."""
-    return float("nan") if value is None else float(value)
 
 
 def comparison_table(results: pd.DataFrame) -> pd.DataFrame:

@@ -20,6 +20,7 @@ import pandas as pd
 
 from optim.rl import TrainedPolicy
 from optim.rl_config import ENV_ID, RL_SCENARIOS
+from optim.store import nan_if_none
 from rover_terrain_env._version import __version__
 from rover_terrain_env.validation import ParameterError, check_choice
 
@@ -165,7 +166,7 @@ def episodes_frame(records: Sequence[EpisodeRecord]) -> pd.DataFrame:
                 "controller": record.controller,
                 "seed": record.seed,
                 "status": metrics.get("status"),
-                **{name: _number(metrics.get(name)) for name in METRICS},
+                **{name: nan_if_none(metrics.get(name)) for name in METRICS},
                 "episode_return": record.episode_return,
                 "scenario": metrics.get("scenario"),
                 "spacing": metrics.get("spacing"),
@@ -174,11 +175,6 @@ def episodes_frame(records: Sequence[EpisodeRecord]) -> pd.DataFrame:
             }
         )
     return pd.DataFrame(rows)
-
-
-def _number(value: Any) -> float:
-    """A metric as a float; None (how EpisodeResult.to_dict writes NaN) becomes NaN."""
-    return math.nan if value is None else float(value)
 
 
 def summary_frame(episodes: pd.DataFrame) -> pd.DataFrame:

@@ -18,7 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rover_terrain_env.control.pid import PIDGains
 from rover_terrain_env.validation import ParameterError, check_known_keys, check_range
+from rover_terrain_env.vehicle.wheel import STUDY_BOUNDS
 
 #: wheel geometry parameters (keys of ``WheelDesign.to_dict``)
 WHEEL_PARAMS: tuple[str, ...] = ("r_o", "w_r", "g_r", "n_g", "alpha_g")
@@ -30,21 +32,17 @@ ALL_PARAMS: tuple[str, ...] = WHEEL_PARAMS + PID_PARAMS
 INTEGER_PARAMS: frozenset[str] = frozenset({"n_g"})
 
 #: study bounds. Wheel: the paper's (r_o [m], w_r = width / r_o, g_r = grouser height / r_o,
-#: n_g grousers per revolution, alpha_g [deg]), the same as ``vehicle.STUDY_BOUNDS``.
+#: n_g grousers per revolution, alpha_g [deg]), taken from ``vehicle.STUDY_BOUNDS``.
 #: Gains: issue 6 (the paper code used kp [1, 15], ki and kd [0, 4]).
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "r_o": (0.05, 0.14),
-    "w_r": (0.7, 1.4),
-    "g_r": (0.0, 0.3),
-    "n_g": (2.0, 16.0),
-    "alpha_g": (45.0, 135.0),
+    **{name: (float(lo), float(hi)) for name, (lo, hi) in STUDY_BOUNDS.items()},
     "kp": (0.0, 15.0),
     "ki": (0.0, 5.0),
     "kd": (0.0, 5.0),
 }
 
 #: steering gains held fixed in the wheel-only stages (paper, looped study)
-PAPER_FIXED_GAINS: dict[str, float] = {"kp": 5.5, "ki": 0.0, "kd": 1.0}
+PAPER_FIXED_GAINS: dict[str, float] = PIDGains().to_dict()
 
 
 def round_integer(name: str, value: float, bounds: tuple[float, float]) -> float:
@@ -153,11 +151,6 @@ class DesignSpace:
             b_lo, b_hi = self.bounds[name]
             values.append(check_range(name, design[name], b_lo, b_hi))
         return (np.asarray(values) - lo) / (hi - lo)
-
-    def encode_many(self, designs: Iterable[Mapping[str, float]]) -> np.ndarray:
-        """``n x d`` unit-cube points of several designs."""
-        rows = [self.encode(d) for d in designs]
-        return np.asarray(rows, dtype=float).reshape(-1, self.dim)
 
     def center(self) -> np.ndarray:
         """The centre of the cube ``(d,)``."""

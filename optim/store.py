@@ -72,6 +72,11 @@ def _number(value: float | None) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def nan_if_none(value: object) -> float:
+    """A metric as a float; None (how ``EpisodeResult.to_dict`` writes NaN in JSON) is NaN."""
+    return math.nan if value is None else float(value)
+
+
 def best_trial(trials: pd.DataFrame) -> pd.Series | None:
     """The row of ``trials`` (rows of :meth:`TrialStore.frame`) with the lowest finite
     objective among the ``ok`` trials, or None when there is none."""

@@ -194,6 +194,7 @@ class RoverCRMEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             gravity=_gravity_vector(gravity),
             max_time=max_episode_time,
             scenario_overrides=scenario_overrides,
+            control_period=self._control_period,
         )
         self._weights = (
             self._episode.weights if weights is None else ObjectiveWeights.from_dict(weights)

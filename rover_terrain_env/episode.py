@@ -39,7 +39,6 @@ from rover_terrain_env.validation import (
     check_range,
 )
 
-FAILURES = ("diverged", "flipped", "stuck", "left_terrain", "timeout")
 #: chassis tilt (angle between its z axis and world up) that counts as flipped [rad]
 FLIP_TILT_RAD = math.radians(60.0)
 #: chassis speed above which the state counts as diverged [m/s] (paper code: v_z > 15)
@@ -215,8 +214,17 @@ class RoverEpisode:
         else:
             self.objective_preset, self.constants = "custom", objective
         self.coupling = coupling or CouplingSettings()
+        if sph_settings is not None and sph_settings.variable_time_step:
+            raise ParameterError(
+                "sph_settings.variable_time_step=True is not supported in a co-simulation "
+                "(the rover steps with a fixed dt); allowed: False"
+            )
         self.sph_settings = sph_settings
-        self._control_period = control_period
+        self._control_period = (
+            None
+            if control_period is None
+            else check_range("control_period", control_period, 1e-5, 1.0, unit="s")
+        )
         self.soil = as_soil(soil)
         self.scenario: RoverScenario = get_scenario(scenario, self.scenario_overrides, 0)
         self._scenario_seed = 0
@@ -437,11 +445,8 @@ class RoverEpisode:
         drawbar = self.scenario.drawbar
         if drawbar is not None:
             point = np.asarray(drawbar.attachment_body)
-            rotation = _rotation(chassis.quat)
-            self.rover.set_external_force(
-                point, drawbar.force(t, chassis.position + rotation @ point)
-            )
-        power = float(np.sum(self.rover.motor_power()))
+            self.rover.set_external_force(point, drawbar.force(t, self.rover.point_to_world(point)))
+        power = float(self.rover.motor_power())
         self.metrics.add_sample(
             t, chassis.position, (chassis.forward_speed, chassis.lateral_speed), power
         )
@@ -529,17 +534,6 @@ class RoverEpisode:
             if record_trajectory
             else None,
         )
-
-
-def _rotation(quat: np.ndarray) -> np.ndarray:
-    w, x, y, z = quat
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def _tilt(quat: np.ndarray) -> float:

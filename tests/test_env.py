@@ -174,3 +174,12 @@ def test_path_randomization_draws_a_new_sine_each_reset_reproducibly():
     assert first != second and first == again
     with pytest.raises(ParameterError, match="path_randomization"):
         make(path_randomization={"length": (1.0, 2.0)})
+
+
+def test_every_step_applies_its_action_at_any_control_period():
+    """With a 5 ms control period each step's action is the command of that step."""
+    env = make(control="steer", control_period=0.005)
+    env.reset(seed=0)
+    for action in (-0.7, 0.3, -0.1):
+        obs, *_ = env.step(np.array([action], dtype=np.float32))
+        assert obs[OBS_NAMES.index("steering")] == pytest.approx(action, abs=1e-6)

@@ -215,7 +215,7 @@ def test_exchange_interval_and_vehicle_substeps_keep_the_clocks_together():
     dt = ep.terrain.dt
     assert ep.coupler.meta_step == pytest.approx(2 * dt)
     assert ep.rover.timestep == pytest.approx(dt / 2)
-    assert ep.coupler.sph_steps % 2 == 0
+    assert 0.05 / dt <= ep.coupler.sph_steps < 0.05 / dt + 2  # whole meta-steps of 2 dt
     assert ep.time == pytest.approx(ep.coupler.sph_steps * dt, rel=1e-9)
     assert ep.rover.time == pytest.approx(ep.time, rel=1e-6)
     assert ep.terrain.time == pytest.approx(ep.time, rel=1e-6)
@@ -237,3 +237,10 @@ def test_failures_end_the_episode_with_their_name(overrides, status):
     assert ep.done and ep.status == status
     result = ep.result()
     assert result.status == status and math.isnan(result.objective)
+
+
+def test_variable_time_step_is_rejected_in_the_co_simulation():
+    from rover_terrain_env.terrain import SPHSettings
+
+    with pytest.raises(ParameterError, match="variable_time_step"):
+        RoverEpisode("pull", SPACING, "cpu", sph_settings=SPHSettings(variable_time_step=True))

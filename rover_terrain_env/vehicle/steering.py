@@ -37,8 +37,6 @@ KINGPIN_LOWER = np.array([0.14224, 0.15744, -0.05599])  # LCA_U
 SPINDLE = np.array([0.1426, 0.16599, -0.03725])
 UPRIGHT = np.array([0.1426, 0.162, -0.03725])
 
-_MIRROR = np.array([1.0, -1.0, 1.0])
-
 
 def _rotate(vector: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
     """Rodrigues rotation of ``vector`` about unit ``axis`` by ``angle`` [rad]."""
