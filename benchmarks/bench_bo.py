@@ -22,14 +22,12 @@ the wall time would be on dedicated cores (wall >= cpu / threads), unlike the wa
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import platform
 import sys
 import time
 
 import numpy as np
+from reporting import emit
 
 
 def synthetic(n: int, d: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -108,24 +106,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     import torch
 
-    from rover_terrain_env import __version__
-
     for d in (int(v) for v in args.dims.split(",")):
         for n in (int(v) for v in args.n.split(",")):
             for path in args.paths.split(","):
                 record = measure(path, n, d, args.repeats, args.seed)
-                record.update(
-                    torch_threads=torch.get_num_threads(),
-                    cpu_count=os.cpu_count(),
-                    load_avg_1min=os.getloadavg()[0],
-                    machine=platform.machine(),
-                    version=__version__,
-                )
-                line = json.dumps(record)
-                print(line, flush=True)
-                if args.json:
-                    with open(args.json, "a") as handle:
-                        handle.write(line + "\n")
+                emit({**record, "torch_threads": torch.get_num_threads()}, args.json)
     return 0
 
 

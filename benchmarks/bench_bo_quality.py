@@ -22,11 +22,11 @@ Example: ``python benchmarks/bench_bo_quality.py --seeds 3 --iterations 40 --jso
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 
 import numpy as np
+from reporting import emit
 
 #: the function's range over its domain (max - min, approximately), for the tolerance
 RANGES = {"hartmann6": 3.32, "ackley8": 22.3}
@@ -95,16 +95,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--iterations", type=int, default=40)
     parser.add_argument("--json", default=None, help="append the records to this file")
     args = parser.parse_args(argv)
-    from rover_terrain_env import __version__
-
-    def emit(record: dict[str, object]) -> None:
-        record["version"] = __version__
-        line = json.dumps(record)
-        print(line, flush=True)
-        if args.json:
-            with open(args.json, "a") as handle:
-                handle.write(line + "\n")
-
     paths = args.paths.split(",")
     for name in args.functions.split(","):
         regrets: dict[str, list[float]] = {p: [] for p in paths}
@@ -116,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
                 record["wall_s"] = time.perf_counter() - started
                 regrets[path].append(record["regret"])
                 seconds[path].append(record["bo_s_per_iteration"])
-                emit(record)
+                emit(record, args.json)
         tolerance = TOLERANCE_FRACTION * RANGES[name]
         reference = float(np.mean(regrets["full"])) if "full" in regrets else None
         for path in paths:
@@ -128,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
                 "mean_bo_s_per_iteration": float(np.mean(seconds[path])),
                 "tolerance": tolerance,
                 "within_tolerance": None if reference is None else mean <= reference + tolerance,
-            })  # fmt: skip
+            }, args.json)  # fmt: skip
     return 0
 
 

@@ -134,7 +134,9 @@ class RoverScenario:
 class DriveParams:
     """Driver and drawbar numbers shared by the rover scenarios (``wheelopt-code.md`` §3, §5):
     look-ahead [m], target speed [m/s], the driver's start delay and ramp [s], and the 25 N
-    tether switched on after ``drawbar_delay_s`` with a ``drawbar_ramp_s`` ramp."""
+    tether switched on after ``drawbar_delay_s`` with a ``drawbar_ramp_s`` ramp; the driver
+    and metric period [s], the active-domain box edge [m] (0: integrate all), the stuck rule
+    and the settling time [s]."""
 
     lookahead_m: float = 0.5
     target_speed_mps: float = 3.0
@@ -143,6 +145,22 @@ class DriveParams:
     drawbar_force_n: float = 25.0
     drawbar_delay_s: float = 1.0
     drawbar_ramp_s: float = 0.1
+    control_period_s: float = 0.01
+    active_domain_m: float = 0.4
+    stuck_time_s: float = 3.0
+    stuck_progress_m: float = 0.3
+    settle_time_s: float = 0.0
+
+    def episode_settings(self) -> dict[str, Any]:
+        """The :class:`RoverScenario` fields these numbers set directly (driver period, active
+        box, stuck rule, settling)."""
+        return {
+            "control_period_s": self.control_period_s,
+            "active_domain_m": self.active_domain_m or None,
+            "stuck_time_s": self.stuck_time_s,
+            "stuck_progress_m": self.stuck_progress_m,
+            "settle_time_s": self.settle_time_s,
+        }
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -162,11 +180,6 @@ class PatchParams(DriveParams):
     goal_margin: float = 1.0
     anchor_x: float = 0.0
     max_time_s: float = 6.0
-    control_period_s: float = 0.01
-    active_domain_m: float = 0.4
-    stuck_time_s: float = 3.0
-    stuck_progress_m: float = 0.3
-    settle_time_s: float = 0.0
 
     def check(self) -> None:
         """Raise ParameterError for an impossible layout."""
@@ -250,11 +263,7 @@ class PatchParams(DriveParams):
             weights=weights,
             drawbar=self.drawbar(),
             max_time_s=self.max_time_s,
-            control_period_s=self.control_period_s,
-            active_domain_m=self.active_domain_m or None,
-            stuck_time_s=self.stuck_time_s,
-            stuck_progress_m=self.stuck_progress_m,
-            settle_time_s=self.settle_time_s,
+            **self.episode_settings(),
             params=dataclasses.asdict(self),
         )
 

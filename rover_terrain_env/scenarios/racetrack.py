@@ -51,11 +51,7 @@ class RacetrackParams(DriveParams):
     knot_stride: int = 10
     handle_length: float = 0.25
     anchor_back: float = 0.5
-    control_period_s: float = 0.01
     active_domain_m: float = 0.6
-    stuck_time_s: float = 3.0
-    stuck_progress_m: float = 0.3
-    settle_time_s: float = 0.0
     kp: float = 5.0
     ki: float = 0.0
     kd: float = 0.5
@@ -167,10 +163,6 @@ def build(params: RacetrackParams, seed: int = 0) -> RoverScenario:
         weights=ObjectiveWeights(w_s=params.w_s, w_t=params.w_t, w_p=params.w_p),
         drawbar=drawbar,
         max_time_s=params.time_limit_s,
-        control_period_s=params.control_period_s,
-        active_domain_m=params.active_domain_m or None,
-        stuck_time_s=params.stuck_time_s,
-        stuck_progress_m=params.stuck_progress_m,
-        settle_time_s=params.settle_time_s,
+        **params.episode_settings(),
         params=dataclasses.asdict(params),
     )
