@@ -18,12 +18,13 @@ steps (a pose update per step, like the coupler), reported as ms per step.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
 import time
 
 import numpy as np
+from reporting import emit
+
+import rover_terrain_env.terrain  # noqa: F401  (before Taichi: keeps its banner off stdout)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -37,6 +38,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--modes", default="all,active", help="all, active and/or rover")
     parser.add_argument("--rebuild-interval", type=int, default=1, help="neighbour rebuild k")
     parser.add_argument("--skin", type=float, default=0.15, help="neighbour skin [h]")
+    parser.add_argument("--cfl", type=float, default=0.4, help="dt = cfl h / c_s [-]")
     parser.add_argument("--rover-steps", type=int, default=100, help="timed steps, rover mode")
     parser.add_argument("--arch", default="auto", help="auto, cpu or cuda")
     parser.add_argument("--json", default=None, help="also append the JSON lines to FILE")
@@ -57,14 +59,13 @@ def wheel_markers(spacing: float, radius: float = 0.1, width: float = 0.1) -> np
     return np.concatenate(points)
 
 
-def build(size: int, spacing: float, active: bool, arch: str, rebuild: int, skin: float):
-    from rover_terrain_env.terrain import CRMTerrain, SPHSettings
+def build(size: int, spacing: float, active: bool, arch: str, settings):
+    from rover_terrain_env.terrain import CRMTerrain
 
     layers = 5 if size <= 100_000 else 10  # 0.1 m / 0.2 m deep at 2 cm
     width_cells = max(int(math.sqrt(size / layers / 5)), 4)  # 5 : 1 patch like the rover's
     lo = np.zeros(3)
     hi = np.array([5 * width_cells, width_cells, layers]) * spacing
-    settings = SPHSettings(rebuild_interval=rebuild, neighbor_skin=skin)
     terrain = CRMTerrain(spacing=spacing, arch=arch, settings=settings)
     terrain.add_soil_box(lo, hi)
     terrain.add_container(lo, hi + np.array([0, 0, 0.1]))
@@ -85,15 +86,14 @@ ROVER_SPEED = 1.0  # forward speed of the rover mode's wheels [m/s]
 ROVER_SPIN = 10.0  # their spin rate about the axle (+y) [rad/s]
 
 
-def build_rover(spacing: float, arch: str, rebuild: int, skin: float):
+def build_rover(spacing: float, arch: str, settings):
     """The rover episode's terrain: 5 x 1 x 0.1 m patch, container, four wheel clouds.
 
     Returns (terrain, body ids, initial wheel centres ``4 x 3`` [m])."""
-    from rover_terrain_env.terrain import CRMTerrain, SPHSettings
+    from rover_terrain_env.terrain import CRMTerrain
     from rover_terrain_env.vehicle import wheel_markers
     from rover_terrain_env.vehicle.rover import DEFAULT_WHEEL
 
-    settings = SPHSettings(rebuild_interval=rebuild, neighbor_skin=skin)
     terrain = CRMTerrain(spacing=spacing, arch=arch, settings=settings)
     hi = np.array([5.0, 1.0, 0.1])
     terrain.add_soil_box((0.0, 0.0, 0.0), hi)
@@ -121,18 +121,17 @@ def _drive(terrain, bodies: list[int], centres: np.ndarray, time_s: float) -> No
 def run_one(size: int, args: argparse.Namespace, mode: str) -> dict:
     import taichi as ti
 
-    import rover_terrain_env
+    from rover_terrain_env.terrain import SPHSettings
 
+    settings = SPHSettings(
+        rebuild_interval=args.rebuild_interval, neighbor_skin=args.skin, cfl_factor=args.cfl
+    )
     rover = mode == "rover"
     if rover:
-        terrain, bodies, centres = build_rover(
-            args.spacing, args.arch, args.rebuild_interval, args.skin
-        )
+        terrain, bodies, centres = build_rover(args.spacing, args.arch, settings)
         steps = args.rover_steps
     else:
-        terrain = build(
-            size, args.spacing, mode == "active", args.arch, args.rebuild_interval, args.skin
-        )
+        terrain = build(size, args.spacing, mode == "active", args.arch, settings)
         steps = args.steps
 
     def advance(count: int) -> None:
@@ -169,10 +168,8 @@ def run_one(size: int, args: argparse.Namespace, mode: str) -> dict:
         "rebuild_interval": args.rebuild_interval,
         "neighbor_skin": args.skin,
         "rebuilds_per_step": (terrain.neighbor_rebuilds - rebuilds) / steps,
-        "threads": os.cpu_count(),
-        "load_average_1min": os.getloadavg()[0],
+        "cfl_factor": args.cfl,
         "dt": terrain.dt,
-        "version": rover_terrain_env.__version__,
     }
 
 
@@ -183,13 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     runs = [(size, mode) for size in sizes for mode in modes if mode != "rover"]
     runs += [(0, "rover")] if "rover" in modes else []
     for size, mode in runs:
-        if True:
-            record = run_one(size, args, mode)
-            line = json.dumps(record)
-            print(line, flush=True)
-            if args.json:
-                with open(args.json, "a", encoding="utf-8") as out:
-                    out.write(line + "\n")
+        emit(run_one(size, args, mode), args.json)
     return 0
 
 

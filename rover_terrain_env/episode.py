@@ -14,6 +14,7 @@ soil) and "timeout" (the goal not reached in the scenario's time limit).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as wallclock
 from collections.abc import Mapping
@@ -58,11 +59,20 @@ TRAJECTORY_KEYS = (
 )  # fmt: skip
 
 
+#: gravity of the paper's runs, world frame z-up [m/s^2]
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+
 #: neighbour lists of rover episodes are reused for up to this many SPH steps (the paper's
 #: code: ``num_proximity_search_steps = 10``), with a skin that triggers an earlier rebuild
 ROVER_REBUILD_INTERVAL = 10
 #: neighbour-list skin [h]: fastest of 0.2-0.7 on the pull episode at 2 cm (terrain benchmark)
 ROVER_NEIGHBOR_SKIN = 0.3
+#: fixed SPH step of rover episodes, dt = ROVER_CFL h / c_s. The paper's runs used 2e-4 s at
+#: d0 = 5 mm (h = 6 mm, c_s = 22.1 m/s), i.e. dt c_s / h = 0.74 (wheelopt-code.md §3, crm.md
+#: §3.3). Measured here: 0.74 ran the pull and sine episodes at 2 cm (time, RMS error, power
+#: and J within 4.3 % of 0.4, the terrain default) but diverged at touchdown at 8 cm; 0.6 ran
+#: the sine start at 3, 4 and 8 cm, so rover episodes use 0.6 (0.67 x the steps of 0.4).
+ROVER_CFL = 0.6
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -172,9 +182,11 @@ class RoverEpisode:
         max_time: time limit [s]; default the scenario's.
         scenario_overrides: named scenario parameters to change (see the scenario's Params).
         objective: "paper" or "code" constants, or an ``ObjectiveConstants``.
-        coupling: exchange interval and vehicle substeps.
+        coupling: exchange interval and vehicle substeps (raised where the SPH step exceeds
+            the rover's longest stable step, ``vehicle.rover.MAX_TIMESTEP_S``).
         sph_settings: terrain ``SPHSettings`` (default: the terrain defaults with neighbour
-            lists reused for ``ROVER_REBUILD_INTERVAL`` steps, skin ``ROVER_NEIGHBOR_SKIN``).
+            lists reused for ``ROVER_REBUILD_INTERVAL`` steps, skin ``ROVER_NEIGHBOR_SKIN``,
+            and the paper's step ratio ``ROVER_CFL``).
         control_period: driver and metric period [s]; default the scenario's (10 ms).
     """
 
@@ -184,7 +196,7 @@ class RoverEpisode:
         spacing: float = 0.02,
         arch: str = "auto",
         soil: Mapping[str, float] | Any | None = None,
-        gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+        gravity: tuple[float, float, float] = DEFAULT_GRAVITY,
         max_time: float | None = None,
         scenario_overrides: Mapping[str, Any] | None = None,
         *,
@@ -265,15 +277,22 @@ class RoverEpisode:
     def _build_terrain(self, wheel: Any) -> None:
         from rover_terrain_env.terrain import CRMTerrain, SPHSettings
         from rover_terrain_env.vehicle import wheel_markers
+        from rover_terrain_env.vehicle.rover import MAX_TIMESTEP_S
 
         settings = self.sph_settings or SPHSettings(
-            rebuild_interval=ROVER_REBUILD_INTERVAL, neighbor_skin=ROVER_NEIGHBOR_SKIN
+            rebuild_interval=ROVER_REBUILD_INTERVAL,
+            neighbor_skin=ROVER_NEIGHBOR_SKIN,
+            cfl_factor=ROVER_CFL,
         )
         terrain = CRMTerrain(
             soil=self.soil, spacing=self.spacing, gravity=self.gravity, arch=self.arch,
             settings=settings,
         )  # fmt: skip
         self.scenario.build_terrain(terrain)
+        # coarse spacings have long SPH steps: subdivide them for the multibody
+        substeps = math.ceil(terrain.dt / MAX_TIMESTEP_S)
+        if substeps > self.coupling.vehicle_substeps:
+            self.coupling = dataclasses.replace(self.coupling, vehicle_substeps=substeps)
         markers = wheel_markers(wheel, self.spacing)
         bodies = [terrain.add_body(markers) for _ in range(4)]
         size = self.scenario.active_domain_m
@@ -575,16 +594,23 @@ def evaluate(
     progress: bool = False,
     scenario_overrides: Mapping[str, Any] | None = None,
     objective: str = "paper",
-    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+    gravity: tuple[float, float, float] = DEFAULT_GRAVITY,
 ) -> EpisodeResult:
     """Run one episode of ``scenario`` with this design and return its result.
 
     Physical failures come back as ``status``; bad input raises ``ParameterError``.
     ``progress`` shows a tqdm bar of simulated time when stderr is a terminal.
-    The "single-wheel" scenario runs the rig (``pid`` and ``weights`` unused).
+    The "single-wheel" scenario runs the rig: it has no steering, no objective and takes
+    the slope from ``scenario_overrides["slope_deg"]``, so ``pid``, ``weights``,
+    ``objective`` and ``gravity`` must stay at their defaults there (else ParameterError).
     """
     if scenario == "single-wheel":
         from rover_terrain_env.scenarios.single_wheel_rig import run_single_wheel
+
+        _reject_rover_options(
+            pid=pid is not None, weights=weights is not None, objective=objective != "paper",
+            gravity=tuple(gravity) != DEFAULT_GRAVITY,
+        )  # fmt: skip
 
         return run_single_wheel(
             wheel, spacing=spacing, seed=seed, soil=soil, arch=arch, overrides=scenario_overrides,
@@ -599,6 +625,16 @@ def evaluate(
     result = episode.result(weights, record_trajectory)
     result.wall_s = wallclock.perf_counter() - started
     return result
+
+
+def _reject_rover_options(**given: bool) -> None:
+    """ParameterError for the first rover-only option set for the single-wheel rig."""
+    for name, is_set in given.items():
+        if is_set:
+            hint = " (tilt gravity with scenario_overrides slope_deg)" if name == "gravity" else ""
+            raise ParameterError(
+                f"{name} does not apply to scenario 'single-wheel'{hint}; allowed: the default"
+            )
 
 
 def run_to_end(episode: RoverEpisode, progress: bool = False, chunk: float = 0.05) -> None:

@@ -12,7 +12,7 @@ import pytest
 from rover_terrain_env import evaluate
 from rover_terrain_env.cosim import CouplingSettings, rotate_quaternion
 from rover_terrain_env.episode import RoverEpisode
-from rover_terrain_env.metrics import composite
+from rover_terrain_env.metrics import ObjectiveWeights, composite
 from rover_terrain_env.validation import ParameterError
 
 SPACING = 0.04
@@ -182,6 +182,20 @@ def test_bad_input_raises_parameter_error():
         evaluate({"r_o": 0.5}, scenario="pull", spacing=SPACING, arch="cpu")
     with pytest.raises(ParameterError, match="spacing"):
         RoverEpisode("pull", spacing=0.5)
+
+
+@pytest.mark.parametrize(
+    ("option", "named"),
+    [
+        ({"pid": {"kp": 1.0, "ki": 0.0, "kd": 0.0}}, "pid"),
+        ({"weights": ObjectiveWeights()}, "weights"),
+        ({"objective": "code"}, "objective"),
+        ({"gravity": (0.0, 0.0, -3.71)}, "gravity"),
+    ],
+)
+def test_single_wheel_rejects_rover_only_options(option, named):
+    with pytest.raises(ParameterError, match=named):
+        evaluate(None, scenario="single-wheel", spacing=SPACING, arch="cpu", **option)
 
 
 def test_result_json_has_no_nan():

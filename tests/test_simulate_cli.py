@@ -39,6 +39,9 @@ def test_help_does_not_import_the_simulator():
         (["--scenario", "single-wheel", "--rig", "mass=-2"], "rig.mass"),
         (["--soil", "mu_s=-1"], "soil.mu_s"),
         (["--objective", "best"], "--objective"),
+        (["--scenario", "single-wheel", "--pid", "kp=1,ki=0,kd=0"], "--pid"),
+        (["--scenario", "single-wheel", "--weights", "w_s=1,w_t=0,w_p=0"], "--weights"),
+        (["--scenario", "single-wheel", "--objective", "code"], "--objective"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(argv, named, capsys):

@@ -60,6 +60,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add("--no-progress", action="store_true", help="do not show the progress bar")
 
 
+def _reject_rover_options(args: argparse.Namespace) -> None:
+    """The rig has no steering and no objective: those options are errors there."""
+    for flag, given in (
+        ("--pid", bool(args.pid)),
+        ("--weights", bool(args.weights)),
+        ("--objective", args.objective != "paper"),
+    ):
+        if given:
+            raise ParameterError(
+                f"{flag} does not apply to --scenario single-wheel; allowed: pull, sine, racetrack"
+            )
+
+
 def _options(args: argparse.Namespace) -> dict[str, Any]:
     """Validate every option before anything is built (ParameterError on bad input)."""
     scenario = check_choice("--scenario", args.scenario, SCENARIO_NAMES)
@@ -80,6 +93,8 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
     wheel = as_wheel(parse_key_values("--wheel", args.wheel))
     if scenario != "single-wheel":
         wheel.check_study_bounds()
+    else:
+        _reject_rover_options(args)
     pid = parse_key_values("--pid", args.pid) or None
     if pid is not None:
         PIDGains.from_dict(pid)

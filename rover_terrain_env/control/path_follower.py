@@ -144,24 +144,29 @@ class PathFollower:
 
     def cross_track_error(self, position: np.ndarray) -> float:
         """Signed horizontal distance [m] of ``position`` to the path, positive left of it."""
+        return self._signed_distance(position, self.closest(position))
+
+    def heading_error(self, position: np.ndarray, yaw: float) -> float:
+        """Vehicle yaw minus the path heading at the closest point, in [-pi, pi) [rad]."""
+        return self._heading_error(yaw, self.closest(position))
+
+    def tracking_state(self, position: np.ndarray, yaw: float) -> TrackingState:
+        """Cross-track and heading error of the vehicle at ``position`` [m] with ``yaw`` [rad]
+        (one closest-point search)."""
         near = self.closest(position)
+        return TrackingState(
+            self._signed_distance(position, near), self._heading_error(yaw, near), near.arc_length
+        )
+
+    def _signed_distance(self, position: np.ndarray, near: ClosestPoint) -> float:
         tangent = self.path.derivative(near.segment, near.t)
         offset = np.asarray(position, dtype=np.float64)[:2] - near.point
         side = tangent[0] * offset[1] - tangent[1] * offset[0]
         return math.copysign(near.distance, side) if side != 0.0 else 0.0
 
-    def heading_error(self, position: np.ndarray, yaw: float) -> float:
-        """Vehicle yaw minus the path heading at the closest point, in [-pi, pi) [rad]."""
-        near = self.closest(position)
+    def _heading_error(self, yaw: float, near: ClosestPoint) -> float:
         tangent = self.path.derivative(near.segment, near.t)
         return wrap_angle(yaw - math.atan2(tangent[1], tangent[0]))
-
-    def tracking_state(self, position: np.ndarray, yaw: float) -> TrackingState:
-        """Cross-track and heading error of the vehicle at ``position`` [m] with ``yaw`` [rad]."""
-        near = self.closest(position)
-        return TrackingState(
-            self.cross_track_error(position), self.heading_error(position, yaw), near.arc_length
-        )
 
     def preview_points_body(
         self, position: np.ndarray, yaw: float, count: int, step: float

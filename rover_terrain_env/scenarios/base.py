@@ -151,6 +151,21 @@ class DriveParams:
     stuck_progress_m: float = 0.3
     settle_time_s: float = 0.0
 
+    def check_drive(self) -> None:
+        """Raise ParameterError for impossible driver, drawbar or episode numbers."""
+        check_range("lookahead_m", self.lookahead_m, 0.0, 10.0, lo_open=True, unit="m")
+        check_range("target_speed_mps", self.target_speed_mps, 0.0, 20.0, lo_open=True, unit="m/s")
+        check_range("zero_duration_s", self.zero_duration_s, 0.0, 3600.0, unit="s")
+        check_range("ramp_duration_s", self.ramp_duration_s, 0.0, 3600.0, unit="s")
+        check_range("drawbar_force_n", self.drawbar_force_n, 0.0, 1e4, unit="N")
+        check_range("drawbar_delay_s", self.drawbar_delay_s, 0.0, 3600.0, unit="s")
+        check_range("drawbar_ramp_s", self.drawbar_ramp_s, 0.0, 3600.0, unit="s")
+        check_range("control_period_s", self.control_period_s, 1e-5, 1.0, unit="s")
+        check_range("active_domain_m", self.active_domain_m, 0.0, 100.0, unit="m")
+        check_range("stuck_time_s", self.stuck_time_s, 0.0, 3600.0, lo_open=True, unit="s")
+        check_range("stuck_progress_m", self.stuck_progress_m, 0.0, 100.0, unit="m")
+        check_range("settle_time_s", self.settle_time_s, 0.0, 60.0, unit="s")
+
     def episode_settings(self) -> dict[str, Any]:
         """The :class:`RoverScenario` fields these numbers set directly (driver period, active
         box, stuck rule, settling)."""
@@ -190,9 +205,7 @@ class PatchParams(DriveParams):
         check_range("goal_margin", self.goal_margin, 0.0, self.length, unit="m")
         check_range("start_x", self.start_x, 0.0, self.length - self.goal_margin, unit="m")
         check_range("max_time_s", self.max_time_s, 0.0, 3600.0, lo_open=True, unit="s")
-        check_range("control_period_s", self.control_period_s, 1e-5, 1.0, unit="s")
-        check_range("active_domain_m", self.active_domain_m, 0.0, 100.0, unit="m")
-        check_range("drawbar_force_n", self.drawbar_force_n, 0.0, 1e4, unit="N")
+        self.check_drive()
 
     @property
     def goal_x(self) -> float:

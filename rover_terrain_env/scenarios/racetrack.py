@@ -70,6 +70,9 @@ class RacetrackParams(DriveParams):
         check_int_range("knot_stride", self.knot_stride, 1, self.num_centerline - 1)
         check_range("min_turn_radius", self.min_turn_radius, 0.0, 100.0, unit="m")
         check_range("lateral_sigma", self.lateral_sigma, 0.0, 10.0, unit="m")
+        if self.max_time_s is not None:
+            check_range("max_time_s", self.max_time_s, 0.0, 3600.0, lo_open=True, unit="s")
+        self.check_drive()
 
     @property
     def time_limit_s(self) -> float:

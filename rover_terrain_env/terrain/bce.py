@@ -8,7 +8,8 @@ Run before every force pass. For a marker w with soil neighbours f, W_wf = W(|r_
 
 with sign = -1 (Adami-consistent, default) or +1 (paper-era). The prescribed velocity and
 acceleration are the rigid-body motion at a body marker and zero at a wall. A marker without
-soil neighbours gets zero velocity and stress.
+soil neighbours gets zero velocity and stress. The results go into the markers' pair
+records (:mod:`rover_terrain_env.terrain.records`), which the force pass reads next.
 """
 
 import taichi as ti
@@ -16,15 +17,13 @@ import taichi as ti
 from rover_terrain_env.terrain import params as par
 from rover_terrain_env.terrain.grid import list_end
 from rover_terrain_env.terrain.kernels import kernel_value
-from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6, vec6
+from rover_terrain_env.terrain.records import R16, density, make_record, position, stress, velocity
+from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, vec6
 
 
 @ti.kernel
 def extrapolate_bce(
-    x: V3,
-    v: V3,
-    sig: V6,
-    rho: F1,
+    rec: R16,
     typ: B1,
     src: I1,
     n: ti.i32,
@@ -45,32 +44,31 @@ def extrapolate_bce(
     for i in range(n):
         t = ti.cast(typ[i], ti.i32)
         if t != SOIL and t != ESCAPED:
-            xi = x[i]
+            xi = position(rec[i])
             w_sum = 0.0
             v_sum = ti.math.vec3(0.0)
             s_sum = vec6(0.0)
             r_sum = ti.math.vec3(0.0)
             for p in range(nbr_start[i], list_end(i, nbr_start, nbr_end, moved, reach)):
-                j = nbr[p]
-                rij = xi - x[j]
+                rj = rec[nbr[p]]
+                rij = xi - position(rj)
                 r2 = rij.dot(rij)
                 if r2 < support2:
                     w = kernel_value(ti.sqrt(r2), h, kind)
                     w_sum += w
-                    v_sum += w * v[j]
-                    s_sum += w * sig[j]
-                    r_sum += (w * rho[j]) * rij
+                    v_sum += w * velocity(rj)
+                    s_sum += w * stress(rj)
+                    r_sum += (w * density(rj)) * rij
             v_set = ti.math.vec3(0.0)
             a_set = ti.math.vec3(0.0)
             if t == BODY:
                 k = src[i] - marker_offset
                 v_set = marker_vel[k]
                 a_set = marker_acc[k]
+            v_bce = ti.math.vec3(0.0)
+            s_bce = vec6(0.0)
             if w_sum > 0.0:
                 hydro = prm[par.BCE_SIGN] * (gravity - a_set).dot(r_sum)
-                v[i] = 2.0 * v_set - v_sum / w_sum
-                sig[i] = (s_sum + hydro * vec6(1.0, 1.0, 1.0, 0.0, 0.0, 0.0)) / w_sum
-            else:
-                v[i] = ti.math.vec3(0.0)
-                sig[i] = vec6(0.0)
-            rho[i] = prm[par.RHO0]
+                v_bce = 2.0 * v_set - v_sum / w_sum
+                s_bce = (s_sum + hydro * vec6(1.0, 1.0, 1.0, 0.0, 0.0, 0.0)) / w_sum
+            rec[i] = make_record(xi, v_bce, s_bce, prm[par.RHO0], t)

@@ -28,8 +28,10 @@ import taichi as ti
 from rover_terrain_env.terrain import params as par
 from rover_terrain_env.terrain.grid import list_end
 from rover_terrain_env.terrain.kernels import kernel_pair, kernel_value
+from rover_terrain_env.terrain.records import R16, density, position, stress, velocity
+from rover_terrain_env.terrain.records import kind as kind_of
 from rover_terrain_env.terrain.rheology import jaumann_rate, stress_dot
-from rover_terrain_env.terrain.state import B1, BODY, F1, I1, SOIL, V3, V6, lower_to
+from rover_terrain_env.terrain.state import B1, BODY, F1, I1, SOIL, V3, V6, lower_to, vec6
 
 #: shifting codes (compile-time)
 SHIFT_CODES = {"none": 0, "xsph": 1, "ppst": 2, "ppst_xsph": 3}
@@ -62,13 +64,136 @@ def pair_density_terms(rhoi: ti.f32, rhoj: ti.f32, m: ti.f32):
     return 1.0 / (rhoj * rhoj), 2.0 / (rhoi + rhoj), m / rhoj
 
 
+@ti.func
+def pair_kinematics(
+    rij: ti.math.vec3,
+    r2: ti.f32,
+    vij: ti.math.vec3,
+    h: ti.f32,
+    kind: ti.template(),
+    bilateral: ti.template(),
+):
+    """(r_ij, r, W, grad_i W, mu_ij) of a pair within the support, for r_ij = x_i - x_j [m]
+    and v_ij = v_i - v_j [m/s]; pairs closer than 0.01 h are separated to 0.01 h along x
+    (crm.md §1.3); mu_ij = v_ij . r_ij / (r^2 + 0.01 h^2) [1/s] (crm.md §2.3)."""
+    r = ti.sqrt(r2)
+    min_dist = _MIN_DIST * h
+    if r < min_dist:
+        rij = ti.math.vec3(min_dist, 0.0, 0.0)
+        r = min_dist
+    w, g = kernel_pair(r, h, kind)
+    mu_ij = vij.dot(rij) / (r * r + _VISC_EPS * h * h)
+    if ti.static(not bilateral):  # noqa: SIM102 (compile-time branch)
+        if mu_ij > 0.0:
+            mu_ij = 0.0
+    return rij, r, w, g * rij, mu_ij
+
+
+@ti.func
+def neighbour_sums(
+    xi: ti.math.vec3,
+    vi: ti.math.vec3,
+    rhoi: ti.f32,
+    si: vec6,
+    rec: ti.template(),
+    nbr: ti.template(),
+    begin: ti.i32,
+    end: ti.i32,
+    prm: ti.template(),
+    kind: ti.template(),
+    bilateral: ti.template(),
+    shifting: ti.template(),
+    free_surface: ti.template(),
+    uniform: ti.template(),
+    soil: ti.template(),
+):
+    """The pair sums of particle i over its list ``nbr[begin:end]`` (see module).
+
+    Returns (a, grad_sum, stress_sum, visc_sum, L, rate, ksum, divr, xsph, ppst, mu_max).
+    With ``uniform`` the momentum is left as the three sums of grad W, sigma_j . grad W and
+    mu_ij grad W (see :func:`momentum`) and L, ksum, divr, xsph lack the factor V_i; without
+    it ``a`` holds the momentum sums. ``soil`` (compile-time) False: a body marker, which
+    needs the momentum only.
+    """
+    h = prm[par.H]
+    m = prm[par.MASS]
+    visc = m * prm[par.ALPHA] * h * prm[par.CS]
+    support2 = (2.0 * h) ** 2
+    ppst_spacing = prm[par.PPST_SPACING]
+    ppst_push = prm[par.PPST_PUSH]
+    ppst_pull = prm[par.PPST_PULL]
+    a = ti.math.vec3(0.0)
+    grad_sum = ti.math.vec3(0.0)
+    stress_sum = ti.math.vec3(0.0)
+    visc_sum = ti.math.vec3(0.0)
+    L = ti.math.mat3(0.0)
+    rate = 0.0
+    ksum = 0.0
+    divr = 0.0
+    xsph = ti.math.vec3(0.0)
+    ppst = ti.math.vec3(0.0)
+    mu_max = 0.0
+    for p in range(begin, end):
+        rj = rec[nbr[p]]
+        rij = xi - position(rj)
+        r2 = rij.dot(rij)
+        if r2 < support2:
+            vij = vi - velocity(rj)
+            rij, r, w, gw, mu_ij = pair_kinematics(rij, r2, vij, h, kind, bilateral)
+            vol = 1.0  # V_j, factored out with uniform density
+            mean_inv = 1.0
+            if ti.static(uniform):
+                grad_sum += gw
+                stress_sum += stress_dot(stress(rj), gw)
+                visc_sum += mu_ij * gw
+            else:
+                inv2, mean_inv_j, vol_j = pair_density_terms(rhoi, density(rj), m)
+                vol, mean_inv = vol_j, mean_inv_j
+                a += m * stress_dot(si + stress(rj) * inv2, gw)
+                a += (visc * mean_inv * mu_ij) * gw
+            if ti.static(soil):
+                mu_max = ti.max(mu_max, ti.abs(mu_ij))
+                L -= vol * vij.outer_product(gw)
+                if ti.static(not uniform):  # uniform: rate = -tr(L) (see compute_rhs)
+                    rate += vij.dot(gw)
+                if ti.static(free_surface == 1):
+                    ksum += vol * w
+                if ti.static(free_surface == 2):
+                    divr -= vol * rij.dot(gw)
+                if ti.static(shifting != 0):  # noqa: SIM102 (compile-time branch)
+                    if kind_of(rj) == SOIL:
+                        if ti.static(shifting == 1 or shifting == 3):
+                            xsph -= (m * w * mean_inv if ti.static(not uniform) else w) * vij
+                        if ti.static(shifting >= 2):
+                            ppst += ppst_term(rij, r, ppst_spacing, ppst_push, ppst_pull)
+    return a, grad_sum, stress_sum, visc_sum, L, rate, ksum, divr, xsph, ppst, mu_max
+
+
+@ti.func
+def momentum(
+    a: ti.math.vec3,
+    grad_sum: ti.math.vec3,
+    stress_sum: ti.math.vec3,
+    visc_sum: ti.math.vec3,
+    sig_i: vec6,
+    rhoi: ti.f32,
+    prm: ti.template(),
+    uniform: ti.template(),
+) -> ti.math.vec3:
+    """Stress-divergence plus viscosity acceleration [m/s^2] from :func:`neighbour_sums`:
+    with uniform density rho_j = rho_i makes every pair factor a constant of particle i."""
+    out = a
+    if ti.static(uniform):
+        m = prm[par.MASS]
+        visc = m * prm[par.ALPHA] * prm[par.H] * prm[par.CS]
+        out = (m / (rhoi * rhoi)) * (stress_dot(sig_i, grad_sum) + stress_sum)
+        out += (visc / rhoi) * visc_sum
+    return out
+
+
 @ti.kernel
 def compute_rhs(
-    x: V3,
-    v: V3,
-    sig: V6,
-    rho: F1,
-    typ: B1,
+    rec: R16,
     act: B1,
     n: ti.i32,
     nbr_start: I1,
@@ -93,118 +218,67 @@ def compute_rhs(
 ):
     """Derivatives of every active soil particle and the wrench on every body (see module).
 
+    Every particle's state is read from its pair record ``rec`` (BCE values at markers).
+
     ``uniform`` (compile-time): all densities equal rho0 (density reset), so the pair
     factors 1/rho^2, 2/(rho_i + rho_j) and V_j are constants taken out of the sums.
     """
     h = prm[par.H]
     m = prm[par.MASS]
     cs = prm[par.CS]
-    visc = m * prm[par.ALPHA] * h * cs
-    support2 = (2.0 * h) ** 2
-    min_dist = _MIN_DIST * h
     gravity = ti.math.vec3(prm[par.GX], prm[par.GY], prm[par.GZ])
     w_self = kernel_value(0.0, h, kind)
-    # read once: the compiler cannot hoist loads of prm past the stores of the loop
-    ppst_spacing = prm[par.PPST_SPACING]
-    ppst_push = prm[par.PPST_PUSH]
-    ppst_pull = prm[par.PPST_PULL]
     if reset_dt == 1:
         dt_min[0] = 1.0e30
     for i in range(n):
-        t = ti.cast(typ[i], ti.i32)
-        if (t == SOIL and act[i] == 1) or (t == BODY and wrench == 1):
-            xi = x[i]
-            vi = v[i]
-            rhoi = rho[i]
-            si = sig[i] / (rhoi * rhoi)
-            a = ti.math.vec3(0.0)
-            L = ti.math.mat3(0.0)
-            grad_sum = ti.math.vec3(0.0)  # uniform density: sums factored out of the loop
-            stress_sum = ti.math.vec3(0.0)
-            visc_sum = ti.math.vec3(0.0)
-            rate = 0.0
-            ksum = 0.0
-            divr = 0.0
-            xsph = ti.math.vec3(0.0)
-            ppst = ti.math.vec3(0.0)
-            mu_max = 0.0
-            for p in range(nbr_start[i], list_end(i, nbr_start, nbr_end, moved, reach)):
-                j = nbr[p]
-                rij = xi - x[j]
-                r2 = rij.dot(rij)
-                if r2 < support2:
-                    r = ti.sqrt(r2)
-                    if r < min_dist:
-                        rij = ti.math.vec3(min_dist, 0.0, 0.0)
-                        r = min_dist
-                    w, g = kernel_pair(r, h, kind)
-                    gw = g * rij
-                    vij = vi - v[j]
-                    mu_ij = vij.dot(rij) / (r * r + _VISC_EPS * h * h)
-                    if ti.static(not bilateral):  # noqa: SIM102 (compile-time branch)
-                        if mu_ij > 0.0:
-                            mu_ij = 0.0
-                    vol = 0.0
-                    mean_inv = 0.0
-                    if ti.static(uniform):
-                        grad_sum += gw
-                        stress_sum += stress_dot(sig[j], gw)
-                        visc_sum += mu_ij * gw
-                    else:
-                        inv2, mean_inv_j, vol_j = pair_density_terms(rhoi, rho[j], m)
-                        vol = vol_j
-                        mean_inv = mean_inv_j
-                        a += m * stress_dot(si + sig[j] * inv2, gw) + (visc * mean_inv * mu_ij) * gw
-                    if t == SOIL:
-                        rate += vij.dot(gw)
-                        if ti.static(uniform):
-                            L -= vij.outer_product(gw)
-                        else:
-                            L -= vol * vij.outer_product(gw)
-                        mu_max = ti.max(mu_max, ti.abs(h * mu_ij))
-                        if ti.static(free_surface == 1):
-                            ksum += w if ti.static(uniform) else vol * w
-                        if ti.static(free_surface == 2):
-                            divr -= rij.dot(gw) if ti.static(uniform) else vol * rij.dot(gw)
-                        if ti.static(shifting != 0):  # noqa: SIM102 (compile-time branch)
-                            if typ[j] == SOIL:
-                                if ti.static(shifting == 1 or shifting == 3):
-                                    xsph -= (
-                                        w * vij if ti.static(uniform) else m * w * mean_inv * vij
-                                    )
-                                if ti.static(shifting >= 2):
-                                    ppst += ppst_term(rij, r, ppst_spacing, ppst_push, ppst_pull)
+        ri = rec[i]
+        t = kind_of(ri)
+        xi = position(ri)
+        vi = velocity(ri)
+        rhoi = density(ri)
+        sig_i = stress(ri)
+        si = sig_i / (rhoi * rhoi)
+        begin = nbr_start[i]
+        end = list_end(i, nbr_start, nbr_end, moved, reach)
+        if t == SOIL and act[i] == 1:
+            a, g_sum, s_sum, v_sum, L, rate, ksum, divr, xsph, ppst, mu_max = neighbour_sums(
+                xi, vi, rhoi, si, rec, nbr, begin, end, prm,
+                kind, bilateral, shifting, free_surface, uniform, True,
+            )  # fmt: skip
+            a = momentum(a, g_sum, s_sum, v_sum, sig_i, rhoi, prm, uniform) + gravity
             vol_i = m / rhoi
             if ti.static(uniform):
-                # rho_j = rho_i: every pair factor is a constant of particle i
-                a = (m / (rhoi * rhoi)) * (stress_dot(sig[i], grad_sum) + stress_sum)
-                a += (visc / rhoi) * visc_sum
+                # L, ksum, divr and xsph lack V_i; the continuity sum is -tr(L) / V_i
+                rate = -L.trace()
                 L *= vol_i
                 ksum *= vol_i
                 divr *= vol_i
                 xsph *= vol_i
             ksum += w_self * vol_i
-            rate *= m
-            if t == SOIL:
-                a += gravity
-                dsig[i] = jaumann_rate(sig[i], L, prm)
-                drho[i] = rate
-                shift = prm[par.XSPH_EPS] * xsph
-                if ti.static(shifting >= 2):
-                    speed = vi.norm()
-                    push = speed * ppst
-                    limit = _PPST_LIMIT * speed
-                    if push.norm() > limit:
-                        push *= limit / (push.norm() + 1e-12)
-                    shift += push
-                vs[i] = shift
-                flag = 0
-                if ti.static(free_surface == 1):
-                    flag = ti.cast(ksum < prm[par.FS_THRESHOLD], ti.i32)
-                if ti.static(free_surface == 2):
-                    flag = ti.cast(divr < prm[par.FS_THRESHOLD], ti.i32)
-                fs[i] = ti.cast(flag, ti.i8)
-                dt_cfl = h / (cs + mu_max)
-                dt_acc = ti.sqrt(h / ti.max(a.norm(), 1e-12))
-                lower_to(dt_min, 0, ti.min(dt_cfl, dt_acc))
             acc[i] = a
+            dsig[i] = jaumann_rate(sig_i, L, prm)
+            drho[i] = m * rate
+            shift = prm[par.XSPH_EPS] * xsph
+            if ti.static(shifting >= 2):
+                speed = vi.norm()
+                push = speed * ppst
+                limit = _PPST_LIMIT * speed
+                if push.norm() > limit:
+                    push *= limit / (push.norm() + 1e-12)
+                shift += push
+            vs[i] = shift
+            flag = 0
+            if ti.static(free_surface == 1):
+                flag = ti.cast(ksum < prm[par.FS_THRESHOLD], ti.i32)
+            if ti.static(free_surface == 2):
+                flag = ti.cast(divr < prm[par.FS_THRESHOLD], ti.i32)
+            fs[i] = ti.cast(flag, ti.i8)
+            dt_cfl = h / (cs + h * mu_max)
+            dt_acc = ti.sqrt(h / ti.max(a.norm(), 1e-12))
+            lower_to(dt_min, 0, ti.min(dt_cfl, dt_acc))
+        elif t == BODY and wrench == 1:
+            sums = neighbour_sums(
+                xi, vi, rhoi, si, rec, nbr, begin, end, prm,
+                kind, bilateral, shifting, free_surface, uniform, False,
+            )  # fmt: skip
+            acc[i] = momentum(sums[0], sums[1], sums[2], sums[3], sig_i, rhoi, prm, uniform)

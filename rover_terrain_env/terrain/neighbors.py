@@ -33,6 +33,7 @@ class NeighborSearch:
         hi = np.asarray(bbox_hi, dtype=np.float64) + pad
         hi[2] += GRID_TOP_PAD
         dims = np.maximum(np.ceil((hi - lo) / self.cell).astype(np.int64), 1)
+        dims[0] = -(-dims[0] // grid.TILE) * grid.TILE  # whole x-tiles (grid.cell_index)
         self.lo = ti.math.vec3(*lo.astype(np.float32))
         self.dims = ti.math.ivec3(*(int(d) for d in dims))
         self.num_cells = int(np.prod(dims))
@@ -118,13 +119,14 @@ class NeighborSearch:
             work.typ,
             work.act,
             work.xr,
+            work.rec,
         )
         radius2 = self.radius**2
         args = (self.lo, self.cell, self.dims, self.counts, radius2, work.nbr_start)
-        grid.count_neighbors(work.x, work.typ, work.act, n_work, *args, work.nbr)
+        grid.count_neighbors(work.rec, work.act, n_work, *args, work.nbr)
         pairs = self.scanner.exclusive(work.nbr_start, n_work + 1)
         work.grow_pairs(pairs)
-        grid.fill_neighbors(work.x, work.typ, work.act, n_work, *args, work.nbr, work.nbr_end)
+        grid.fill_neighbors(work.rec, work.act, n_work, *args, work.nbr, work.nbr_end)
         return work, n_work
 
     def nbytes(self) -> int:

@@ -1,8 +1,8 @@
 """The two phases of an RK2 stage on the working set: a force pass and an explicit update.
 
-A force pass extrapolates velocity and stress onto the BCE markers (Adami) and then evaluates
-the SPH right-hand side; the update advances the active soil from the saved start-of-step
-state (see :func:`rover_terrain_env.terrain.integrate.rk2_stage`).
+A force pass packs the pair records, extrapolates velocity and stress onto the BCE markers
+(Adami) and then evaluates the SPH right-hand side; the update advances the active soil from
+the saved start-of-step state (see :func:`rover_terrain_env.terrain.integrate.rk2_stage`).
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import taichi as ti
 from rover_terrain_env.terrain.bce import extrapolate_bce
 from rover_terrain_env.terrain.forces import compute_rhs
 from rover_terrain_env.terrain.integrate import rk2_stage
+from rover_terrain_env.terrain.records import pack_records
 from rover_terrain_env.terrain.state import MarkerArrays, WorkingArrays
 from rover_terrain_env.terrain.wrench import WrenchReducer
 
@@ -43,12 +44,13 @@ def force_pass(
             displacement since the tightening [m]) is at most ``reach`` [m], else whole lists.
     """
     w = work
+    pack_records(w.x, w.v, w.sig, w.rho, w.typ, n_work, w.rec)
     extrapolate_bce(
-        w.x, w.v, w.sig, w.rho, w.typ, w.src, n_work, w.nbr_start, w.nbr_end, w.nbr, moved, reach,
+        w.rec, w.typ, w.src, n_work, w.nbr_start, w.nbr_end, w.nbr, moved, reach,
         markers.vel, markers.acc, marker_offset, prm, codes[0],
     )  # fmt: skip
     compute_rhs(
-        w.x, w.v, w.sig, w.rho, w.typ, w.act, n_work, w.nbr_start, w.nbr_end, w.nbr, moved, reach,
+        w.rec, w.act, n_work, w.nbr_start, w.nbr_end, w.nbr, moved, reach,
         w.acc, w.dsig, w.drho, w.vs, w.fs, 0 if wrench is None else 1,
         1 if wrench is None else 0, dt_min, prm, *codes,
     )  # fmt: skip

@@ -85,7 +85,8 @@ class WorkingArrays:
 
     Same meaning as storage for x, v, sig, rho, typ, act; x0, v0, sig0, rho0 are the state at
     the start of the RK2 step; acc [m/s^2], dsig [Pa/s], drho [kg/m^3/s] the time derivatives;
-    vs the shifting velocity [m/s]; fs the free-surface flag; src the storage index; xr the
+    vs the shifting velocity [m/s]; fs the free-surface flag; src the storage index; rec the
+    packed pair records (:mod:`rover_terrain_env.terrain.records`); xr the
     position at the last neighbour rebuild [m]; nbr_start (``capacity + 1``) and nbr the CSR
     neighbour list; nbr_end the end of the part of each list the pair loops use (the pairs
     within the step radius come first, see ``grid.tighten_lists``).
@@ -100,6 +101,7 @@ class WorkingArrays:
         self.acc, self.vs, self.xr = (_vec(n, 3) for _ in range(3))
         self.typ, self.act, self.fs = (_scalar(n, ti.i8) for _ in range(3))
         self.src = _scalar(n, ti.i32)
+        self.rec = _vec(n, 16)
         self.nbr_start = _scalar(n + 1, ti.i32)
         self.nbr_end = _scalar(n, ti.i32)
         self.pair_capacity = pair_capacity
@@ -130,6 +132,7 @@ class WorkingArrays:
             "act",
             "fs",
             "src",
+            "rec",
             "nbr_start",
             "nbr_end",
             "nbr",

@@ -66,13 +66,18 @@ def _euler_zyx(quat: np.ndarray) -> tuple[float, float, float]:
     return roll, pitch, yaw
 
 
+#: longest stable MuJoCo step of the rover model (stiff suspension, 6:1 drive) [s]
+MAX_TIMESTEP_S = 2e-3
+
+
 class Rover:
     """ARTcar in MuJoCo with terrain-supplied wheel forces.
 
     Args:
         params: ARTcar numbers (:class:`RoverParams`).
         wheel: wheel design (all four wheels); default :data:`DEFAULT_WHEEL`.
-        timestep: MuJoCo step [s], in [1e-5, 2e-3]; the coupler steps once per SPH step.
+        timestep: MuJoCo step [s], in [1e-5, MAX_TIMESTEP_S]; the coupler steps once per SPH
+            step.
         ground: ``"none"``: no MuJoCo contact (terrain supplies wheel wrenches);
             ``"plane"``: rigid floor z = 0 with wheel-cylinder contact (tests).
         inertia: wheel body mass properties; default the study's fixed ART values.
@@ -91,7 +96,7 @@ class Rover:
         self.params = params or RoverParams()
         self.wheel = wheel or DEFAULT_WHEEL
         self.inertia = inertia or WheelInertia.art_default()
-        self.timestep = check_range("timestep", timestep, 1e-5, 2e-3, unit="s")
+        self.timestep = check_range("timestep", timestep, 1e-5, MAX_TIMESTEP_S, unit="s")
         self.ground = check_choice("ground", ground, GROUND_CHOICES)
         gravity_values = tuple(float(g) for g in gravity)
         if len(gravity_values) != 3 or not all(math.isfinite(g) for g in gravity_values):

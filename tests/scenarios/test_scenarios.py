@@ -66,6 +66,17 @@ def test_racetrack_is_seeded_10m_with_min_radius():
     assert a.max_time_s == pytest.approx(10.0)
 
 
+@pytest.mark.parametrize("scenario", ["pull", "sine", "racetrack"])
+@pytest.mark.parametrize(
+    "override",
+    [{"control_period_s": 0.0}, {"max_time_s": -1.0}, {"lookahead_m": 0.0}, {"stuck_time_s": 0.0}],
+)
+def test_drive_numbers_are_range_checked_in_every_rover_scenario(scenario, override):
+    (name,) = override
+    with pytest.raises(ParameterError, match=name):
+        get_scenario(scenario, override)
+
+
 def test_racetrack_impossible_radius_raises():
     with pytest.raises(ParameterError, match="min_turn_radius"):
         get_scenario("racetrack", {"min_turn_radius": 50.0, "max_attempts": 5})
