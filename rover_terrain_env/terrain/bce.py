@@ -28,6 +28,7 @@ def extrapolate_bce(
     src: I1,
     n: ti.i32,
     nbr_start: I1,
+    nbr_stop: I1,
     nbr_end: I1,
     nbr: I1,
     moved: F1,
@@ -49,7 +50,7 @@ def extrapolate_bce(
             v_sum = ti.math.vec3(0.0)
             s_sum = vec6(0.0)
             r_sum = ti.math.vec3(0.0)
-            for p in range(nbr_start[i], list_end(i, nbr_start, nbr_end, moved, reach)):
+            for p in range(nbr_start[i], list_end(i, nbr_stop, nbr_end, moved, reach)):
                 rj = rec[nbr[p]]
                 rij = xi - position(rj)
                 r2 = rij.dot(rij)

@@ -197,6 +197,7 @@ def compute_rhs(
     act: B1,
     n: ti.i32,
     nbr_start: I1,
+    nbr_stop: I1,
     nbr_end: I1,
     nbr: I1,
     moved: F1,
@@ -239,7 +240,7 @@ def compute_rhs(
         sig_i = stress(ri)
         si = sig_i / (rhoi * rhoi)
         begin = nbr_start[i]
-        end = list_end(i, nbr_start, nbr_end, moved, reach)
+        end = list_end(i, nbr_stop, nbr_end, moved, reach)
         if t == SOIL and act[i] == 1:
             a, g_sum, s_sum, v_sum, L, rate, ksum, divr, xsph, ppst, mu_max = neighbour_sums(
                 xi, vi, rhoi, si, rec, nbr, begin, end, prm,

@@ -13,7 +13,10 @@ One rebuild (crm.md §1.4, done here with a counting sort instead of a radix sor
    the order (and so every floating-point sum) is deterministic;
 4. gather the state of the extended-active particles into the working arrays (and their
    pair records) in that order (memory locality for the pair loops);
-5. build CSR neighbour lists within ``2h + skin`` by a count pass, a scan and a fill pass.
+5. build CSR neighbour lists within ``2h + skin``: reserve room for each list from its
+   particle's list length at the last rebuild (plus 1/8 and 4), scan, and fill; only if a
+   list outgrew its room, count exactly, scan and fill again. List i is
+   ``nbr[nbr_start[i]:nbr_stop[i]]`` (room may be left up to ``nbr_start[i + 1]``).
    BCE markers list only soil neighbours; frozen (extended but inactive) soil lists none.
 
 Between rebuilds, :func:`tighten_lists` moves the pairs that can come within 2h during the
@@ -214,7 +217,8 @@ def visit_neighbors(
     nbr: I1,
     write: ti.template(),
 ) -> ti.i32:
-    """Count (or write) the neighbours of i within the list radius.
+    """Count (or write, as far as the reserved room ``nbr_start[i + 1]`` allows) the
+    neighbours of i within the list radius; returns how many there are.
 
     Cells are half the radius, so the candidates lie in the 5 x 5 x 5 block around i's cell;
     each x-row of that block is one contiguous range of sorted particles per x-tile it
@@ -231,8 +235,10 @@ def visit_neighbors(
     hi_c = ti.min(c + CELL_REACH, dims - 1)
     count = 0
     base = 0
+    limit = 0
     if ti.static(write):
         base = nbr_start[i]
+        limit = nbr_start[i + 1]
     for cz in range(lo_c[2], hi_c[2] + 1):
         dz = gap(xc[2], lo[2] + cz * cell, cell)
         for cy in range(lo_c[1], hi_c[1] + 1):
@@ -249,8 +255,9 @@ def visit_neighbors(
                             if j != i and pair_allowed(t, kind(rec[j])) == 1:
                                 d = xi - position(rec[j])
                                 if d.dot(d) < radius2:
-                                    if ti.static(write):
-                                        nbr[base + count] = j
+                                    if ti.static(write):  # noqa: SIM102 (compile-time)
+                                        if base + count < limit:  # reserved room only
+                                            nbr[base + count] = j
                                     count += 1
                     first = stop + 1
     return count
@@ -280,6 +287,27 @@ def count_neighbors(
 
 
 @ti.kernel
+def reserve_lists(
+    rec: R16,
+    act: B1,
+    src: I1,
+    n: ti.i32,
+    last_count: I1,
+    default_room: ti.i32,
+    nbr_start: I1,
+):
+    """Room for each list before the scan: the particle's list length at the last rebuild
+    plus 1/8 and 4 entries, or ``default_room`` if it had none (``last_count`` < 0)."""
+    for i in range(n):
+        room = 0
+        if needs_list(kind(rec[i]), ti.cast(act[i], ti.i32)) == 1:
+            last = last_count[src[i]]
+            room = default_room if last < 0 else last + last // 8 + 4
+        nbr_start[i] = room
+    nbr_start[n] = 0
+
+
+@ti.kernel
 def fill_neighbors(
     rec: R16,
     act: B1,
@@ -291,32 +319,58 @@ def fill_neighbors(
     radius2: ti.f32,
     nbr_start: I1,
     nbr: I1,
+    nbr_stop: I1,
     nbr_end: I1,
+    overflow: I1,
 ):
+    """Write every list into its room: nbr_stop = nbr_end = start + length; ``overflow[0]``
+    counts the lists longer than their room (then the caller counts exactly and refills)."""
+    overflow[0] = 0
     for i in range(n):
+        count = 0
         if needs_list(kind(rec[i]), ti.cast(act[i], ti.i32)) == 1:
-            visit_neighbors(i, rec, lo, cell, dims, cell_start, radius2, nbr_start, nbr, True)
-        nbr_end[i] = nbr_start[i + 1]
+            count = visit_neighbors(
+                i, rec, lo, cell, dims, cell_start, radius2, nbr_start, nbr, True
+            )
+        if nbr_start[i] + count > nbr_start[i + 1]:
+            ti.atomic_add(overflow[0], 1)
+        nbr_stop[i] = nbr_start[i] + count
+        nbr_end[i] = nbr_stop[i]
+
+
+@ti.kernel
+def record_counts(
+    rec: R16, act: B1, src: I1, n: ti.i32, nbr_start: I1, nbr_stop: I1, last_count: I1
+):
+    """Remember each list's length by storage index for the next :func:`reserve_lists`
+    (-1 for particles without a list: frozen soil may be active next time)."""
+    for i in range(n):
+        length = -1
+        if needs_list(kind(rec[i]), ti.cast(act[i], ti.i32)) == 1:
+            length = nbr_stop[i] - nbr_start[i]
+        last_count[src[i]] = length
 
 
 @ti.func
-def list_end(i: ti.i32, nbr_start: I1, nbr_end: I1, moved: F1, reach: ti.f32) -> ti.i32:
+def list_end(i: ti.i32, nbr_stop: I1, nbr_end: I1, moved: F1, reach: ti.f32) -> ti.i32:
     """End of the part of i's list a pair loop visits: the tightened front while the soil has
     moved at most ``reach`` [m] since :func:`tighten_lists` (``moved[0]``), else all of it."""
     end = nbr_end[i]
     if moved[0] > reach:
-        end = nbr_start[i + 1]
+        end = nbr_stop[i]
     return end
 
 
 @ti.kernel
-def tighten_lists(x: V3, n: ti.i32, nbr_start: I1, nbr: I1, nbr_end: I1, radius2: ti.f32):
+def tighten_lists(
+    x: V3, n: ti.i32, nbr_start: I1, nbr_stop: I1, nbr: I1, nbr_end: I1, radius2: ti.f32
+):
     """Reorder each list in place so the neighbours closer than sqrt(radius2) come first (in
     their previous relative order) and set nbr_end to the end of that part."""
     for i in range(n):
         xi = x[i]
         front = nbr_start[i]
-        for p in range(nbr_start[i], nbr_start[i + 1]):
+        for p in range(nbr_start[i], nbr_stop[i]):
             j = nbr[p]
             d = xi - x[j]
             if d.dot(d) < radius2:

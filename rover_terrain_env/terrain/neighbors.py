@@ -23,9 +23,12 @@ class NeighborSearch:
     Args:
         bbox_lo, bbox_hi: bounding box of the soil and walls [m].
         radius: neighbour-list radius 2h + skin [m]; the cell side is half of it.
+        spacing: particle spacing d0 [m] (sizes the room of lists with no history).
     """
 
-    def __init__(self, bbox_lo: np.ndarray, bbox_hi: np.ndarray, radius: float) -> None:
+    def __init__(
+        self, bbox_lo: np.ndarray, bbox_hi: np.ndarray, radius: float, spacing: float
+    ) -> None:
         self.radius = float(radius)
         self.cell = float(radius) / grid.CELL_REACH
         pad = GRID_PAD_CELLS * self.cell
@@ -38,6 +41,8 @@ class NeighborSearch:
         self.dims = ti.math.ivec3(*(int(d) for d in dims))
         self.num_cells = int(np.prod(dims))
         self.counts = ti.ndarray(dtype=ti.i32, shape=self.num_cells + 2)
+        self.overflow = ti.ndarray(dtype=ti.i32, shape=1)
+        self.default_room = default_room(self.radius / spacing)
         self.scanner = Scanner()
         self.box_lo = ti.ndarray(dtype=ti.math.vec3, shape=1)
         self.box_hi = ti.ndarray(dtype=ti.math.vec3, shape=1)
@@ -123,15 +128,37 @@ class NeighborSearch:
         )
         radius2 = self.radius**2
         args = (self.lo, self.cell, self.dims, self.counts, radius2, work.nbr_start)
-        grid.count_neighbors(work.rec, work.act, n_work, *args, work.nbr)
-        pairs = self.scanner.exclusive(work.nbr_start, n_work + 1)
-        work.grow_pairs(pairs)
-        grid.fill_neighbors(work.rec, work.act, n_work, *args, work.nbr, work.nbr_end)
+
+        def fill() -> int:  # scan the room, grow the list array (a new one!) and fill it
+            work.grow_pairs(self.scanner.exclusive(work.nbr_start, n_work + 1))
+            outputs = (work.nbr, work.nbr_stop, work.nbr_end, self.overflow)
+            grid.fill_neighbors(work.rec, work.act, n_work, *args, *outputs)
+            return int(self.overflow[0])
+
+        grid.reserve_lists(
+            work.rec, work.act, work.src, n_work, store.count, self.default_room, work.nbr_start
+        )
+        if fill():  # a list outgrew its room: count exactly and refill
+            grid.count_neighbors(work.rec, work.act, n_work, *args, work.nbr)
+            fill()
+        grid.record_counts(
+            work.rec, work.act, work.src, n_work, work.nbr_start, work.nbr_stop, store.count
+        )
         return work, n_work
 
     def nbytes(self) -> int:
         """Bytes of the grid scratch."""
-        return 4 * (self.num_cells + 2)
+        return 4 * (self.num_cells + 3)
+
+
+def default_room(radius_over_spacing: float) -> int:
+    """List room for a particle without a previous list: 1.5 x the neighbours within the
+    radius on the cubic lattice of the spacing (soil at rest), plus 8."""
+    k = math.ceil(radius_over_spacing)
+    ticks = np.arange(-k, k + 1)
+    grid_points = np.stack(np.meshgrid(ticks, ticks, ticks, indexing="ij"), axis=-1)
+    inside = np.sum(grid_points.reshape(-1, 3) ** 2, axis=1) < radius_over_spacing**2
+    return math.ceil(1.5 * (np.count_nonzero(inside) - 1)) + 8
 
 
 def initial_pair_capacity(n: int) -> int:

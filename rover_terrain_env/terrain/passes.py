@@ -46,11 +46,11 @@ def force_pass(
     w = work
     pack_records(w.x, w.v, w.sig, w.rho, w.typ, n_work, w.rec)
     extrapolate_bce(
-        w.rec, w.typ, w.src, n_work, w.nbr_start, w.nbr_end, w.nbr, moved, reach,
+        w.rec, w.typ, w.src, n_work, w.nbr_start, w.nbr_stop, w.nbr_end, w.nbr, moved, reach,
         markers.vel, markers.acc, marker_offset, prm, codes[0],
     )  # fmt: skip
     compute_rhs(
-        w.rec, w.act, n_work, w.nbr_start, w.nbr_end, w.nbr, moved, reach,
+        w.rec, w.act, n_work, w.nbr_start, w.nbr_stop, w.nbr_end, w.nbr, moved, reach,
         w.acc, w.dsig, w.drho, w.vs, w.fs, 0 if wrench is None else 1,
         1 if wrench is None else 0, dt_min, prm, *codes,
     )  # fmt: skip

@@ -280,7 +280,7 @@ class CRMTerrain:
         )
         self._monitor.escaped = escaped
         radius = (SUPPORT_OVER_H + self.settings.skin) * self.h
-        self._search = NeighborSearch(bbox_lo, bbox_hi, radius)
+        self._search = NeighborSearch(bbox_lo, bbox_hi, radius, self.spacing)
         self._store, self._markers = store, markers
         self._n_soil, self._n_wall = n_soil, len(walls)
         capacity = n_total if self._work is None else max(self._work.capacity, n_total)
@@ -443,7 +443,7 @@ class CRMTerrain:
         delta = 2.0 * self.dt * self._monitor.max_speed + _TIGHT_FLOOR * self.h
         w = self._work
         radius2 = (SUPPORT_OVER_H * self.h + delta) ** 2
-        tighten_lists(w.x, self._n_work, w.nbr_start, w.nbr, w.nbr_end, radius2)
+        tighten_lists(w.x, self._n_work, w.nbr_start, w.nbr_stop, w.nbr, w.nbr_end, radius2)
         return 0.5 * delta
 
     def _pairs_within_skin(self) -> bool:

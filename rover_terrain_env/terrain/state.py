@@ -44,7 +44,8 @@ class StorageArrays:
 
     x: ``n x 3`` positions [m]; v: ``n x 3`` velocities [m/s]; sig: ``n x 6`` stress [Pa];
     rho: ``n`` density [kg/m^3]; typ: ``n`` type code; act: ``n`` active flag (1/0);
-    key, rank: ``n`` cell key and in-cell rank of the last sort (scratch).
+    key, rank: ``n`` cell key and in-cell rank of the last sort (scratch); count: ``n``
+    neighbour-list length at the last rebuild (-1: none), which sizes the next one.
     """
 
     def __init__(self, n: int) -> None:
@@ -57,9 +58,12 @@ class StorageArrays:
         self.act = _scalar(n, ti.i8)
         self.key = _scalar(n, ti.i32)
         self.rank = _scalar(n, ti.i32)
+        self.count = _scalar(n, ti.i32)
+        self.count.fill(-1)
 
     def arrays(self) -> dict[str, ti.Ndarray]:
-        return {k: getattr(self, k) for k in ("x", "v", "sig", "rho", "typ", "act", "key", "rank")}
+        names = ("x", "v", "sig", "rho", "typ", "act", "key", "rank", "count")
+        return {k: getattr(self, k) for k in names}
 
 
 class MarkerArrays:
@@ -87,9 +91,10 @@ class WorkingArrays:
     the start of the RK2 step; acc [m/s^2], dsig [Pa/s], drho [kg/m^3/s] the time derivatives;
     vs the shifting velocity [m/s]; fs the free-surface flag; src the storage index; rec the
     packed pair records (:mod:`rover_terrain_env.terrain.records`); xr the
-    position at the last neighbour rebuild [m]; nbr_start (``capacity + 1``) and nbr the CSR
-    neighbour list; nbr_end the end of the part of each list the pair loops use (the pairs
-    within the step radius come first, see ``grid.tighten_lists``).
+    position at the last neighbour rebuild [m]; list i is ``nbr[nbr_start[i]:nbr_stop[i]]``
+    (``nbr_start`` has ``capacity + 1`` entries; room may be left up to ``nbr_start[i + 1]``);
+    nbr_end the end of the part of each list the pair loops use (the pairs within the step
+    radius come first, see ``grid.tighten_lists``).
     """
 
     def __init__(self, capacity: int, pair_capacity: int) -> None:
@@ -103,6 +108,7 @@ class WorkingArrays:
         self.src = _scalar(n, ti.i32)
         self.rec = _vec(n, 16)
         self.nbr_start = _scalar(n + 1, ti.i32)
+        self.nbr_stop = _scalar(n, ti.i32)
         self.nbr_end = _scalar(n, ti.i32)
         self.pair_capacity = pair_capacity
         self.nbr = _scalar(pair_capacity, ti.i32)
@@ -134,6 +140,7 @@ class WorkingArrays:
             "src",
             "rec",
             "nbr_start",
+            "nbr_stop",
             "nbr_end",
             "nbr",
         )
