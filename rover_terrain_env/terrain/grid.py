@@ -14,8 +14,8 @@ One rebuild (crm.md §1.4, done here with a counting sort instead of a radix sor
 4. gather the state of the extended-active particles into the working arrays (and their
    pair records) in that order (memory locality for the pair loops);
 5. build CSR neighbour lists within ``2h + skin``: reserve room for each list from its
-   particle's list length at the last rebuild (plus 1/8 and 4), scan, and fill; only if a
-   list outgrew its room, count exactly, scan and fill again. List i is
+   particle's list length at the last rebuild (plus 1/16 and 4), scan, and fill; on the
+   first build, or if a list outgrew its room, count exactly, scan and fill again. List i is
    ``nbr[nbr_start[i]:nbr_stop[i]]`` (room may be left up to ``nbr_start[i + 1]``).
    BCE markers list only soil neighbours; frozen (extended but inactive) soil lists none.
 
@@ -297,12 +297,12 @@ def reserve_lists(
     nbr_start: I1,
 ):
     """Room for each list before the scan: the particle's list length at the last rebuild
-    plus 1/8 and 4 entries, or ``default_room`` if it had none (``last_count`` < 0)."""
+    plus 1/16 and 4 entries, or ``default_room`` if it had none (``last_count`` < 0)."""
     for i in range(n):
         room = 0
         if needs_list(kind(rec[i]), ti.cast(act[i], ti.i32)) == 1:
             last = last_count[src[i]]
-            room = default_room if last < 0 else last + last // 8 + 4
+            room = default_room if last < 0 else last + last // 16 + 4
         nbr_start[i] = room
     nbr_start[n] = 0
 

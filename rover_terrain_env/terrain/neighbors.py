@@ -42,6 +42,7 @@ class NeighborSearch:
         self.num_cells = int(np.prod(dims))
         self.counts = ti.ndarray(dtype=ti.i32, shape=self.num_cells + 2)
         self.overflow = ti.ndarray(dtype=ti.i32, shape=1)
+        self.sized = False  # lists built once: later rebuilds reserve room from their lengths
         self.default_room = default_room(self.radius / spacing)
         self.scanner = Scanner()
         self.box_lo = ti.ndarray(dtype=ti.math.vec3, shape=1)
@@ -135,12 +136,15 @@ class NeighborSearch:
             grid.fill_neighbors(work.rec, work.act, n_work, *args, *outputs)
             return int(self.overflow[0])
 
-        grid.reserve_lists(
-            work.rec, work.act, work.src, n_work, store.count, self.default_room, work.nbr_start
-        )
-        if fill():  # a list outgrew its room: count exactly and refill
+        if self.sized:
+            grid.reserve_lists(
+                work.rec, work.act, work.src, n_work, store.count, self.default_room,
+                work.nbr_start,
+            )  # fmt: skip
+        if not self.sized or fill():  # no history, or a list outgrew its room: count exactly
             grid.count_neighbors(work.rec, work.act, n_work, *args, work.nbr)
             fill()
+            self.sized = True
         grid.record_counts(
             work.rec, work.act, work.src, n_work, work.nbr_start, work.nbr_stop, store.count
         )

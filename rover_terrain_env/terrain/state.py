@@ -24,6 +24,7 @@ ESCAPED = 3
 vec6 = ti.types.vector(6, ti.f32)
 
 GROWTH = 1.25  # capacity growth factor for reallocations [-]
+PAIR_GROWTH = 1.1  # the same for the neighbour-list array (the lists hold their own room)
 
 
 def _vec(n: int, dim: int) -> ti.Ndarray:
@@ -116,7 +117,7 @@ class WorkingArrays:
     def grow_pairs(self, pairs: int) -> None:
         """Make room for at least ``pairs`` neighbour entries."""
         if pairs > self.pair_capacity:
-            self.pair_capacity = int(pairs * GROWTH) + 1
+            self.pair_capacity = int(pairs * PAIR_GROWTH) + 1
             self.nbr = _scalar(self.pair_capacity, ti.i32)
 
     def arrays(self) -> dict[str, ti.Ndarray]:
