@@ -15,11 +15,18 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from optim.space import ALL_PARAMS, DEFAULT_BOUNDS, DesignSpace
 
 #: composite-objective weights ``(w_s, w_t, w_p)`` of each study stage
 Weights = tuple[float, float, float]
+
+if TYPE_CHECKING:
+    from rover_terrain_env.episode import RoverEpisode
+
+#: the episode a worker process reuses across trials (see EnvironmentObjective._episode)
+_WORKER_EPISODES: dict[tuple, RoverEpisode] = {}
 
 
 @dataclass(frozen=True)
@@ -43,22 +50,30 @@ class EnvironmentObjective:
     max_time: float | None = None
 
     def __call__(self, design: Mapping[str, float]) -> dict:
-        from rover_terrain_env import evaluate
+        import time
+
+        from rover_terrain_env.episode import run_episode
         from rover_terrain_env.metrics import ObjectiveWeights
 
+        started = time.perf_counter()
         wheel, pid = DesignSpace.create(ALL_PARAMS).split(design)
         w_s, w_t, w_p = self.weights
-        result = evaluate(
-            wheel,
-            pid,
-            scenario=self.scenario,
-            spacing=self.spacing,
-            seed=self.seed,
-            weights=ObjectiveWeights(w_s=w_s, w_t=w_t, w_p=w_p),
-            arch=self.arch,
-            max_time=self.max_time,
-        )
+        weights = ObjectiveWeights(w_s=w_s, w_t=w_t, w_p=w_p)
+        result = run_episode(self._episode(), wheel, pid, self.seed, weights, started=started)
         return result.to_dict()
+
+    def _episode(self) -> RoverEpisode:
+        """This process's episode for these settings: built by the first trial, then reset
+        for every later one (the settled terrain is restored, not rebuilt)."""
+        from rover_terrain_env.episode import RoverEpisode
+
+        key = (self.scenario, self.spacing, self.arch, self.max_time)
+        if key not in _WORKER_EPISODES:
+            _WORKER_EPISODES.clear()  # one terrain per worker process
+            _WORKER_EPISODES[key] = RoverEpisode(
+                self.scenario, self.spacing, self.arch, max_time=self.max_time
+            )
+        return _WORKER_EPISODES[key]
 
 
 @dataclass(frozen=True)

@@ -620,6 +620,26 @@ def evaluate(
     episode = RoverEpisode(
         scenario, spacing, arch, soil, gravity, max_time, scenario_overrides, objective=objective
     )
+    return run_episode(episode, wheel, pid, seed, weights, record_trajectory, progress, started)
+
+
+def run_episode(
+    episode: RoverEpisode,
+    wheel: Mapping[str, float] | Any = None,
+    pid: Mapping[str, float] | PIDGains | None = None,
+    seed: int = 0,
+    weights: ObjectiveWeights | None = None,
+    record_trajectory: bool = False,
+    progress: bool = False,
+    started: float | None = None,
+) -> EpisodeResult:
+    """Reset ``episode`` to this design, run it to its end and return the result.
+
+    Reusing one episode for many designs restores its settled terrain instead of building a
+    new one; the result is the same as from a new episode (tests/test_episode.py).
+    ``wall_s`` counts from ``started`` (a ``time.perf_counter()`` value; default: now).
+    """
+    started = wallclock.perf_counter() if started is None else started
     episode.reset(wheel=wheel, pid=pid, seed=seed)
     run_to_end(episode, progress)
     result = episode.result(weights, record_trajectory)

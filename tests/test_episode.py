@@ -11,7 +11,7 @@ import pytest
 
 from rover_terrain_env import evaluate
 from rover_terrain_env.cosim import CouplingSettings, rotate_quaternion
-from rover_terrain_env.episode import RoverEpisode
+from rover_terrain_env.episode import RoverEpisode, run_episode
 from rover_terrain_env.metrics import ObjectiveWeights, composite
 from rover_terrain_env.validation import ParameterError
 
@@ -105,6 +105,22 @@ def test_reset_is_deterministic_and_swaps_wheels(pull_episode):
     assert ep.result().wheel["r_o"] == 0.08
     z_small = ep.rover.chassis_state().position[2]
     assert z_small == pytest.approx(runs[0]["z"][12] - 0.02, abs=0.01)
+
+
+def test_a_reused_episode_gives_the_result_of_a_new_one(pull_episode):
+    """A BO worker reuses one episode for many designs (optim.objectives): after a run with
+    another wheel and gains, the same design gives exactly the result of a new episode."""
+    design = {"r_o": 0.09, "w_r": 1.2, "g_r": 0.1, "n_g": 10, "alpha_g": 60.0}
+    gains = {"kp": 4.0, "ki": 0.1, "kd": 0.5}
+    other = {"r_o": 0.12, "w_r": 0.8, "g_r": 0.2, "n_g": 5, "alpha_g": 120.0}
+    run_episode(pull_episode, other, {"kp": 1.0, "ki": 0.0, "kd": 0.0}, seed=1)
+    reused = run_episode(pull_episode, design, gains, seed=2, record_trajectory=True)
+    fresh_episode = RoverEpisode(
+        "pull", spacing=SPACING, arch="cpu", max_time=1.5, scenario_overrides=SHORT_PULL
+    )
+    fresh = run_episode(fresh_episode, design, gains, seed=2, record_trajectory=True)
+    assert reused.trajectory == fresh.trajectory
+    assert reused.to_dict()["objective"] == fresh.to_dict()["objective"]
 
 
 def test_sine_follows_the_path():

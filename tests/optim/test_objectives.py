@@ -1,0 +1,22 @@
+"""The simulator objective reuses one episode per worker process (no mocks: a real short run)."""
+
+from optim import objectives
+from optim.objectives import EnvironmentObjective
+from optim.space import ALL_PARAMS, DesignSpace
+
+
+def test_environment_objective_reuses_its_episode_between_trials():
+    objective = EnvironmentObjective(
+        "pull", (0.4, 0.2, 0.4), spacing=0.04, arch="cpu", max_time=0.05
+    )
+    space = DesignSpace.create(ALL_PARAMS)
+    centre = space.decode(space.center())
+    first = objective(centre)
+    episode = objectives._WORKER_EPISODES[("pull", 0.04, "cpu", 0.05)]
+    second = objective(centre)
+    assert objectives._WORKER_EPISODES[("pull", 0.04, "cpu", 0.05)] is episode
+    assert first["status"] == second["status"] == "timeout"  # 0.05 s: still in the start hold
+    assert first["time_s"] == second["time_s"] and first["objective"] is None
+    other = EnvironmentObjective("sine", (0.4, 0.2, 0.4), spacing=0.04, arch="cpu", max_time=0.05)
+    other(centre)
+    assert list(objectives._WORKER_EPISODES) == [("sine", 0.04, "cpu", 0.05)]  # one terrain
