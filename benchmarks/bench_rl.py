@@ -13,6 +13,10 @@ Prints one JSON object per measurement to stdout (and appends them to ``--json F
   ``matched: false`` at ``--cap-s``.
 
     python benchmarks/bench_rl.py --spacings 0.04 0.02 --cap-s 1200 --json rl.jsonl
+    python benchmarks/bench_rl.py --spacings --resume RUN_DIR --prior-wall-s 1501 --cap-s 1800
+
+``--resume`` continues a capped run from its last checkpoint (model, normalizer, SAC replay
+buffer); ``--prior-wall-s`` is that run's training wall time, added to the reported figures.
 """
 
 from __future__ import annotations
@@ -155,6 +159,7 @@ def train_to_pid(options: argparse.Namespace) -> dict[str, Any]:
     seed = held_out_seeds(1)[0]
     reference = pid_reference(options.train_spacing, options.arch, seed)
     args = Args(
+        resume=options.resume,
         algo=options.algo,
         control=options.control,
         spacing=options.train_spacing,
@@ -171,6 +176,7 @@ def train_to_pid(options: argparse.Namespace) -> dict[str, Any]:
     result = train(args, callbacks=[callback])
     eval_env.close()
     matched = callback.matched_at
+    prior = options.prior_wall_s
     return {
         "bench": "train_to_pid",
         "algo": args.algo,
@@ -185,10 +191,12 @@ def train_to_pid(options: argparse.Namespace) -> dict[str, Any]:
         "pid_rms_error_m": reference["rms_error_m"],
         "pid_objective": reference["objective"],
         "matched": matched is not None,
-        "wall_to_match_s": matched["wall_s"] if matched else None,
+        "resumed_from": result.resumed_from,
+        "prior_wall_s": prior,
+        "wall_to_match_s": prior + matched["wall_s"] if matched else None,
         "timesteps_to_match": matched["timesteps"] if matched else None,
         "timesteps": result.num_timesteps,
-        "train_wall_s": round(result.wall_s, 2),
+        "train_wall_s": round(prior + result.wall_s, 2),
         "evaluations": callback.evaluations,
         "run_dir": str(result.run_dir),
     }
@@ -210,6 +218,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--arch", default="cpu")
     parser.add_argument("--output-dir", default=None, help="run directory (default: a temp dir)")
+    parser.add_argument("--resume", default=None, help="continue this run from its checkpoint")
+    parser.add_argument(
+        "--prior-wall-s", type=float, default=0.0,
+        help="training wall time of the run before --resume [s], added to the figures",
+    )  # fmt: skip
     parser.add_argument("--json", default=None, help="append the JSON lines to this file")
     options = parser.parse_args(argv)
     options.output_dir = options.output_dir or tempfile.mkdtemp(prefix="bench_rl_")
