@@ -18,9 +18,9 @@ For a rigid-body BCE marker k the same momentum and viscosity sums over its soil
 give a_k, and F_k = m a_k is the force of the soil on the body (§4.3). Markers are evaluated
 only when ``wrench`` is 1 (the stage whose forces are reported);
 :mod:`rover_terrain_env.terrain.wrench` then reduces them to a force and a torque per body in
-a fixed order. ``reset_dt`` = 1 restarts the step-size
-reduction. The kernel also reduces the variable-step candidate
-min_i min(h/(c_s + max_j |h mu_ij|), sqrt(h/|a_i|)) (§3.2).
+a fixed order. With a variable time step (compile-time ``variable_dt``) the kernel also
+reduces the step candidate min_i min(h/(c_s + max_j |h mu_ij|), sqrt(h/|a_i|)) (§3.2) into
+``dt_min``; ``reset_dt`` = 1 restarts that reduction.
 """
 
 import taichi as ti
@@ -105,6 +105,7 @@ def neighbour_sums(
     shifting: ti.template(),
     free_surface: ti.template(),
     uniform: ti.template(),
+    variable_dt: ti.template(),
     soil: ti.template(),
 ):
     """The pair sums of particle i over its list ``nbr[begin:end]`` (see module).
@@ -113,7 +114,7 @@ def neighbour_sums(
     With ``uniform`` the momentum is left as the three sums of grad W, sigma_j . grad W and
     mu_ij grad W (see :func:`momentum`) and L, ksum, divr, xsph lack the factor V_i; without
     it ``a`` holds the momentum sums. ``soil`` (compile-time) False: a body marker, which
-    needs the momentum only.
+    needs the momentum only; ``mu_max`` (max |mu_ij|) only with ``variable_dt``.
     """
     h = prm[par.H]
     m = prm[par.MASS]
@@ -152,7 +153,8 @@ def neighbour_sums(
                 a += m * stress_dot(si + stress(rj) * inv2, gw)
                 a += (visc * mean_inv * mu_ij) * gw
             if ti.static(soil):
-                mu_max = ti.max(mu_max, ti.abs(mu_ij))
+                if ti.static(variable_dt):
+                    mu_max = ti.max(mu_max, ti.abs(mu_ij))
                 L -= vol * vij.outer_product(gw)
                 if ti.static(not uniform):  # uniform: rate = -tr(L) (see compute_rhs)
                     rate += vij.dot(gw)
@@ -216,6 +218,7 @@ def compute_rhs(
     shifting: ti.template(),
     free_surface: ti.template(),
     uniform: ti.template(),
+    variable_dt: ti.template(),
 ):
     """Derivatives of every active soil particle and the wrench on every body (see module).
 
@@ -244,7 +247,7 @@ def compute_rhs(
         if t == SOIL and act[i] == 1:
             a, g_sum, s_sum, v_sum, L, rate, ksum, divr, xsph, ppst, mu_max = neighbour_sums(
                 xi, vi, rhoi, si, rec, nbr, begin, end, prm,
-                kind, bilateral, shifting, free_surface, uniform, True,
+                kind, bilateral, shifting, free_surface, uniform, variable_dt, True,
             )  # fmt: skip
             a = momentum(a, g_sum, s_sum, v_sum, sig_i, rhoi, prm, uniform) + gravity
             vol_i = m / rhoi
@@ -274,12 +277,13 @@ def compute_rhs(
             if ti.static(free_surface == 2):
                 flag = ti.cast(divr < prm[par.FS_THRESHOLD], ti.i32)
             fs[i] = ti.cast(flag, ti.i8)
-            dt_cfl = h / (cs + h * mu_max)
-            dt_acc = ti.sqrt(h / ti.max(a.norm(), 1e-12))
-            lower_to(dt_min, 0, ti.min(dt_cfl, dt_acc))
+            if ti.static(variable_dt):
+                dt_cfl = h / (cs + h * mu_max)
+                dt_acc = ti.sqrt(h / ti.max(a.norm(), 1e-12))
+                lower_to(dt_min, 0, ti.min(dt_cfl, dt_acc))
         elif t == BODY and wrench == 1:
             sums = neighbour_sums(
                 xi, vi, rhoi, si, rec, nbr, begin, end, prm,
-                kind, bilateral, shifting, free_surface, uniform, False,
+                kind, bilateral, shifting, free_surface, uniform, variable_dt, False,
             )  # fmt: skip
             acc[i] = momentum(sums[0], sums[1], sums[2], sums[3], sig_i, rhoi, prm, uniform)

@@ -39,7 +39,8 @@ def force_pass(
         wrench: the per-body reduction to fill, or None to skip the markers (the stage-1
             pass, which also restarts the step-size reduction).
         dt_min: 1-entry reduction of the variable-step candidate.
-        codes: compile-time switches (kernel, bilateral, shifting, free surface, uniform).
+        codes: compile-time switches (kernel, bilateral, shifting, free surface, uniform,
+            variable step).
         moved, reach: the pair loops use the tightened lists while ``moved[0]`` (soil
             displacement since the tightening [m]) is at most ``reach`` [m], else whole lists.
     """

@@ -123,6 +123,7 @@ class CRMTerrain:
             SHIFT_CODES[self.settings.shifting],
             FREE_SURFACE_CODES[self.settings.free_surface],
             self.settings.density_reset,
+            self.settings.variable_time_step,
         )
         # host-side geometry: lattice indices and bodies
         self._soil_lattice = np.zeros((0, 3), np.int64)
