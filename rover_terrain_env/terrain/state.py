@@ -24,7 +24,7 @@ ESCAPED = 3
 vec6 = ti.types.vector(6, ti.f32)
 
 GROWTH = 1.25  # capacity growth factor for reallocations [-]
-PAIR_GROWTH = 1.1  # the same for the neighbour-list array (the lists hold their own room)
+PAIR_GROWTH = 1.02  # the same for the neighbour-list array (the lists hold their own room)
 
 
 def _vec(n: int, dim: int) -> ti.Ndarray:
