@@ -65,7 +65,7 @@ DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 #: neighbour lists of rover episodes are reused for up to this many SPH steps (the paper's
 #: code: ``num_proximity_search_steps = 10``), with a skin that triggers an earlier rebuild
 ROVER_REBUILD_INTERVAL = 10
-#: neighbour-list skin [h]: fastest of 0.2-0.7 on the pull episode at 2 cm (terrain benchmark)
+#: neighbour-list skin [h]: fastest of 0.2-0.7 on the pull episode at 2 cm (0.2 and 0.3 tie)
 ROVER_NEIGHBOR_SKIN = 0.3
 #: fixed SPH step of rover episodes, dt = ROVER_CFL h / c_s. The paper's runs used 2e-4 s at
 #: d0 = 5 mm (h = 6 mm, c_s = 22.1 m/s), i.e. dt c_s / h = 0.74 (wheelopt-code.md §3, crm.md
@@ -186,7 +186,7 @@ class RoverEpisode:
             the rover's longest stable step, ``vehicle.rover.MAX_TIMESTEP_S``).
         sph_settings: terrain ``SPHSettings`` (default: the terrain defaults with neighbour
             lists reused for ``ROVER_REBUILD_INTERVAL`` steps, skin ``ROVER_NEIGHBOR_SKIN``,
-            and the paper's step ratio ``ROVER_CFL``).
+            and the step ratio ``ROVER_CFL``).
         control_period: driver and metric period [s]; default the scenario's (10 ms).
     """
 
