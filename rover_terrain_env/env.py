@@ -132,7 +132,11 @@ class RoverCRMEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ``reward = -(J_t - J_{t-dt})``: the negative per-step increment of the running composite
     objective J = w_s r_t + w_t e_n + w_p p_n of :mod:`rover_terrain_env.metrics`, so the
     undiscounted return of a finished episode is ``-J`` and an RL return ranks designs as the
-    BO objective does. ``info`` carries the three terms as ``reward_time``,
+    BO objective does. A failure (see Episode end) is charged the time limit in the time term
+    at its last step, as a timeout is: the return of a failed episode is ``-J`` with r_t taken
+    at ``max_episode_time``, so ending a run early by leaving the terrain never pays, and the
+    BO's rule of ranking failures with the worst results holds for the return too.
+    ``info`` carries the three terms as ``reward_time``,
     ``reward_tracking`` and ``reward_power`` (they sum to the reward).
 
     ## Episode end
@@ -249,11 +253,13 @@ class RoverCRMEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
             self._episode.advance(
                 self._control_period, steering=float(action[0]), throttle=throttle
             )
-        terms = self._episode.metrics.objective_terms_so_far(self._weights)
+        status = self._episode.status
+        failed = status not in (None, "ok", "timeout")
+        charged_time = self._episode.time_limit if failed else None
+        terms = self._episode.metrics.objective_terms_so_far(self._weights, charged_time)
         increment = terms - self._terms
         self._terms = terms
         reward = -float(increment.sum())
-        status = self._episode.status
         truncated = status == "timeout"
         terminated = status is not None and not truncated
         info = self._info(reward_terms=-increment)

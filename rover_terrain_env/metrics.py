@@ -239,12 +239,18 @@ class EpisodeMetrics:
             time_s = self.finish_time_s if self.finish_time_s is not None else self.time_s
         return self.constants.terms(time_s, self.path_length_m, self.rms_error_m, self.mean_power_w)
 
-    def objective_terms_so_far(self, weights: ObjectiveWeights) -> np.ndarray:
+    def objective_terms_so_far(
+        self, weights: ObjectiveWeights, time_s: float | None = None
+    ) -> np.ndarray:
         """Weighted terms ``(3,)`` = (w_s r_t, w_t e_n, w_p p_n) so far; they sum to
-        :meth:`objective_so_far`. Zeros before any sample; a zero weight gives exactly 0."""
+        :meth:`objective_so_far`. Zeros before any sample; a zero weight gives exactly 0.
+
+        ``time_s`` [s] replaces the time of the time term (default as in :meth:`terms`); the
+        env charges a failed run the time limit this way.
+        """
         if self.num_samples == 0:
             return np.zeros(3)
-        terms = self.terms()
+        terms = self.terms(time_s)
         pairs = ((weights.w_s, "r_t"), (weights.w_t, "e_n"), (weights.w_p, "p_n"))
         return np.array([w * terms[key] if w > 0.0 else 0.0 for w, key in pairs])
 

@@ -137,6 +137,33 @@ def test_goal_terminates_and_the_return_is_minus_the_objective():
         assert terms == pytest.approx(reward, abs=1e-12)
 
 
+def test_a_failure_is_charged_the_time_limit_in_the_return():
+    """Leaving the terrain ends the episode with the time term taken at the time limit.
+
+    Without the charge the running J stops growing at a failure, so steering off the patch
+    early would return more than finishing. The time rewards must sum to -w_s s (T - t_0) / (L /
+    v_ref) at the limit T, to float rounding, and the whole return to -J at T.
+    """
+    limit = 4.0
+    env = make(
+        control="steer", max_episode_time=limit,
+        scenario_overrides={"width": 0.5, "amplitude": 0.1},
+    )  # fmt: skip
+    trace = run(env, [np.array([1.0])] * 1000)
+    _, _, terminated, truncated, info = trace[-1]
+    assert terminated and not truncated and info["termination"] == "left_terrain"
+    assert info["time"] < limit - 1.0
+    metrics, weights = env.episode.metrics, env.episode.weights
+    constants = metrics.constants
+    ideal_time = metrics.path_length_m / constants.v_ref_mps
+    time_term = weights.w_s * constants.scale * (limit - constants.time_offset_s) / ideal_time
+    assert -sum(step[4]["reward_time"] for step in trace[1:]) == pytest.approx(time_term, rel=1e-9)
+    returned = sum(step[1] for step in trace[1:])
+    charged = metrics.objective_terms_so_far(weights, time_s=limit).sum()
+    assert returned == pytest.approx(-charged, rel=1e-9)
+    assert charged > metrics.objective_so_far(weights) + 1.0
+
+
 def test_render_returns_an_rgb_frame():
     env = make(render_mode="rgb_array")
     env.reset(seed=0)
