@@ -14,8 +14,10 @@ One rebuild (crm.md §1.4, done here with a counting sort instead of a radix sor
 4. gather the state of the extended-active particles into the working arrays (and their
    pair records) in that order (memory locality for the pair loops);
 5. build CSR neighbour lists within ``2h + skin``: reserve room for each list from its
-   particle's list length at the last rebuild (plus 1/16 and 4), scan, and fill; on the
-   first build, or if a list outgrew its room, count exactly, scan and fill again. List i is
+   particle's list length at the last rebuild (plus 1/16 and 4; body markers at least the
+   room of a full neighbourhood), scan, and fill; if a list outgrew its room, the fill's
+   exact lengths become the room, scan and fill again. The first build counts exactly
+   before its only fill. List i is
    ``nbr[nbr_start[i]:nbr_stop[i]]`` (room may be left up to ``nbr_start[i + 1]``).
    BCE markers list only soil neighbours; frozen (extended but inactive) soil lists none.
 
@@ -79,8 +81,16 @@ def flag_and_count(
     use_boxes: ti.i32,
     margin: ti.f32,
     wall_margin: ti.f32,
+    reach_lo: ti.math.vec3,
+    reach_hi: ti.math.vec3,
     counts: I1,
 ):
+    """Activity flags and per-cell counts (step 1 of the module docstring).
+
+    ``reach_lo``, ``reach_hi``: a box holding every active box inflated by ``margin``
+    (``wall_margin`` <= ``margin``); the per-box tests run only inside it, which spares most
+    of a long rover patch the loop over boxes.
+    """
     sentinel = dims[0] * dims[1] * dims[2]
     for c in range(sentinel + 2):  # zero the counts first (separate task, same launch)
         counts[c] = 0
@@ -95,10 +105,11 @@ def flag_and_count(
             is_ext = 0
             is_act = 0
             p = x[i]
-            reach = wall_margin if t == WALL else margin
-            for b in range(nbox):
-                is_act = ti.max(is_act, inside(p, box_lo[b], box_hi[b]))
-                is_ext = ti.max(is_ext, inside(p, box_lo[b] - reach, box_hi[b] + reach))
+            if inside(p, reach_lo, reach_hi) == 1:
+                reach = wall_margin if t == WALL else margin
+                for b in range(nbox):
+                    is_act = ti.max(is_act, inside(p, box_lo[b], box_hi[b]))
+                    is_ext = ti.max(is_ext, inside(p, box_lo[b] - reach, box_hi[b] + reach))
         if t == SOIL and is_act == 0:
             v[i] = ti.math.vec3(0.0)  # Chrono zeroes the velocity of inactive soil (crm.md §6)
         act[i] = ti.cast(is_act, ti.i8)
@@ -297,12 +308,20 @@ def reserve_lists(
     nbr_start: I1,
 ):
     """Room for each list before the scan: the particle's list length at the last rebuild
-    plus 1/16 and 4 entries, or ``default_room`` if it had none (``last_count`` < 0)."""
+    plus 1/16 and 4 entries, or ``default_room`` if it had none (``last_count`` < 0).
+
+    A body marker gets at least ``default_room``: a wheel turns markers with no soil around
+    them at one rebuild into the soil by the next (the cause of nearly every overflow in a
+    rover episode), and markers are few.
+    """
     for i in range(n):
         room = 0
-        if needs_list(kind(rec[i]), ti.cast(act[i], ti.i32)) == 1:
+        t = kind(rec[i])
+        if needs_list(t, ti.cast(act[i], ti.i32)) == 1:
             last = last_count[src[i]]
             room = default_room if last < 0 else last + last // 16 + 4
+            if t == BODY:
+                room = ti.max(room, default_room)
         nbr_start[i] = room
     nbr_start[n] = 0
 
@@ -323,8 +342,9 @@ def fill_neighbors(
     nbr_end: I1,
     overflow: I1,
 ):
-    """Write every list into its room: nbr_stop = nbr_end = start + length; ``overflow[0]``
-    counts the lists longer than their room (then the caller counts exactly and refills)."""
+    """Write every list into its room: nbr_stop = nbr_end = start + length, the length
+    counted in full even past the room; ``overflow[0]`` counts the lists longer than their
+    room (then the caller makes those lengths the room and refills)."""
     overflow[0] = 0
     for i in range(n):
         count = 0
@@ -336,6 +356,18 @@ def fill_neighbors(
             ti.atomic_add(overflow[0], 1)
         nbr_stop[i] = nbr_start[i] + count
         nbr_end[i] = nbr_stop[i]
+
+
+@ti.kernel
+def room_from_lengths(n: ti.i32, nbr_start: I1, nbr_stop: I1, nbr_end: I1):
+    """After a fill that overflowed: each list's exact length (the fill counts past its room,
+    ``nbr_stop - nbr_start``) becomes its room in ``nbr_start``, ready for the scan.
+    ``nbr_end`` is scratch (the next fill rewrites it)."""
+    for i in range(n):
+        nbr_end[i] = nbr_stop[i] - nbr_start[i]
+    for i in range(n):  # a new task: every length is read before any start is overwritten
+        nbr_start[i] = nbr_end[i]
+    nbr_start[n] = 0
 
 
 @ti.kernel

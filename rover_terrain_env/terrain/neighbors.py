@@ -14,6 +14,7 @@ from rover_terrain_env.terrain.state import GROWTH, StorageArrays, WorkingArrays
 
 GRID_PAD_CELLS = 2  # empty cells around the particles' bounding box [-]
 GRID_TOP_PAD = 0.3  # extra grid height above the soil for bodies [m]
+_REACH_PAD = 1e-4  # [m]: >> the float32 spacing of coordinates below 100 m (7.6e-6 m)
 PAIRS_PER_PARTICLE = 16  # first guess of the mean list length [-]; grown to 1.25 x the need
 
 
@@ -84,6 +85,7 @@ class NeighborSearch:
             (working arrays, number of working particles).
         """
         nbox = self._set_boxes(boxes) if boxes is not None else 0
+        reach_lo, reach_hi = _reach_of(boxes, margin)
         grid.flag_and_count(
             store.x,
             store.v,
@@ -101,6 +103,8 @@ class NeighborSearch:
             0 if boxes is None else 1,
             margin,
             min(margin, self.radius),
+            reach_lo,
+            reach_hi,
             self.counts,
         )
         self.scanner.exclusive(self.counts, self.num_cells + 2)
@@ -136,15 +140,18 @@ class NeighborSearch:
             grid.fill_neighbors(work.rec, work.act, n_work, *args, *outputs)
             return int(self.overflow[0])
 
-        if self.sized:
+        if not self.sized:  # no history: count exactly (room for every list would be large)
+            grid.count_neighbors(work.rec, work.act, n_work, *args, work.nbr)
+            fill()
+            self.sized = True
+        else:
             grid.reserve_lists(
                 work.rec, work.act, work.src, n_work, store.count, self.default_room,
                 work.nbr_start,
             )  # fmt: skip
-        if not self.sized or fill():  # no history, or a list outgrew its room: count exactly
-            grid.count_neighbors(work.rec, work.act, n_work, *args, work.nbr)
-            fill()
-            self.sized = True
+            if fill():  # a list outgrew its room: the fill counted every list exactly
+                grid.room_from_lengths(n_work, work.nbr_start, work.nbr_stop, work.nbr_end)
+                fill()
         grid.record_counts(
             work.rec, work.act, work.src, n_work, work.nbr_start, work.nbr_stop, store.count
         )
@@ -153,6 +160,17 @@ class NeighborSearch:
     def nbytes(self) -> int:
         """Bytes of the grid scratch."""
         return 4 * (self.num_cells + 3)
+
+
+def _reach_of(boxes: np.ndarray | None, margin: float) -> tuple[ti.math.vec3, ti.math.vec3]:
+    """Corners of one box around all ``b x 2 x 3`` active boxes inflated by ``margin`` [m]
+    (an empty box without boxes), padded by ``_REACH_PAD`` so that float32 rounding of the
+    per-box tests never puts a particle outside it."""
+    if boxes is None or not len(boxes):
+        return ti.math.vec3(0.0), ti.math.vec3(-1.0)
+    lo = boxes[:, 0].min(axis=0) - margin - _REACH_PAD
+    hi = boxes[:, 1].max(axis=0) + margin + _REACH_PAD
+    return ti.math.vec3(*lo.astype(np.float32)), ti.math.vec3(*hi.astype(np.float32))
 
 
 def default_room(radius_over_spacing: float) -> int:

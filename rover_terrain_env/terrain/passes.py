@@ -45,7 +45,7 @@ def force_pass(
             displacement since the tightening [m]) is at most ``reach`` [m], else whole lists.
     """
     w = work
-    pack_records(w.x, w.v, w.sig, w.rho, w.typ, n_work, w.rec)
+    pack_records(w.x, w.v, w.sig, w.rho, w.typ, w.act, n_work, w.rec)
     extrapolate_bce(
         w.rec, w.typ, w.src, n_work, w.nbr_start, w.nbr_stop, w.nbr_end, w.nbr, moved, reach,
         markers.vel, markers.acc, marker_offset, prm, codes[0],

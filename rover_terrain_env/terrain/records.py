@@ -14,7 +14,7 @@ xz, yz) [Pa] 6:12, density [kg/m^3] 12, type code 13 (as a float), 14:16 unused.
 
 import taichi as ti
 
-from rover_terrain_env.terrain.state import B1, F1, V3, V6, vec6
+from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, SOIL, V3, V6, vec6
 
 RECORD = ti.types.vector(16, ti.f32)
 R16 = ti.types.ndarray(dtype=RECORD, ndim=1)
@@ -53,7 +53,14 @@ def make_record(x: ti.math.vec3, v: ti.math.vec3, s: vec6, rho: ti.f32, t: ti.i3
 
 
 @ti.kernel
-def pack_records(x: V3, v: V3, sig: V6, rho: F1, typ: B1, n: ti.i32, rec: R16):
-    """rec[i] = the record of working particle i, for i < n."""
+def pack_records(x: V3, v: V3, sig: V6, rho: F1, typ: B1, act: B1, n: ti.i32, rec: R16):
+    """rec[i] = the record of working particle i, for the i < n whose state can have changed
+    since the records were gathered: active soil, escaped soil and body markers (which move).
+
+    Walls and frozen soil keep the record of the gather (the BCE pass rewrites the walls'
+    velocity and stress in place), which halves the writes of a rover step.
+    """
     for i in range(n):
-        rec[i] = make_record(x[i], v[i], sig[i], rho[i], ti.cast(typ[i], ti.i32))
+        t = ti.cast(typ[i], ti.i32)
+        if t == BODY or t == ESCAPED or (t == SOIL and act[i] == 1):  # noqa: SIM109 (Taichi)
+            rec[i] = make_record(x[i], v[i], sig[i], rho[i], t)
