@@ -10,10 +10,12 @@ Prints one JSON object per measurement to stdout (and appends them to ``--json F
   and evaluates it deterministically every ``--eval-every`` env steps on a held-out sine
   episode; reports the wall time until its RMS cross-track error is at most the default PID's
   (5.5 / 0 / 1) with the episode finished ("ok", unless the PID's did not finish either), or
-  ``matched: false`` at ``--cap-s``.
+  ``matched: false`` at ``--cap-s``. The PID runs at the env's default 10 ms control period;
+  the policy at ``--control-period`` (a slower policy rate is a handicap, not a shortcut).
 
     python benchmarks/bench_rl.py --spacings 0.04 0.02 --cap-s 1200 --json rl.jsonl
     python benchmarks/bench_rl.py --spacings --resume RUN_DIR --prior-wall-s 1501 --cap-s 1800
+    python benchmarks/bench_rl.py --spacings --algo sac --control-period 0.05 --gradient-steps 2
 
 ``--resume`` continues a capped run from its last checkpoint (model, normalizer, SAC replay
 buffer); ``--prior-wall-s`` is that run's training wall time, added to the reported figures.
@@ -163,6 +165,8 @@ def train_to_pid(options: argparse.Namespace) -> dict[str, Any]:
         algo=options.algo,
         control=options.control,
         spacing=options.train_spacing,
+        control_period=options.control_period,
+        gradient_steps=options.gradient_steps,
         arch=options.arch,
         seed=options.seed,
         n_envs=options.n_envs,
@@ -182,6 +186,8 @@ def train_to_pid(options: argparse.Namespace) -> dict[str, Any]:
         "algo": args.algo,
         "control": args.control,
         "spacing": args.spacing,
+        "control_period_s": args.control_period,
+        "gradient_steps": args.gradient_steps,
         "arch": args.arch,
         "n_envs": args.n_envs,
         "seed": args.seed,
@@ -212,6 +218,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--algo", default="ppo", choices=("ppo", "sac"))
     parser.add_argument("--control", default="steer", choices=("steer", "pid"))
     parser.add_argument("--n-envs", type=int, default=1)
+    parser.add_argument(
+        "--control-period", type=float, default=0.01,
+        help="simulated seconds per env step of the policy [s] (the PID's reference: 0.01)",
+    )  # fmt: skip
+    parser.add_argument("--gradient-steps", type=int, default=1, help="SAC updates per env step")
     parser.add_argument("--max-timesteps", type=int, default=1_000_000)
     parser.add_argument("--eval-every", type=int, default=2048, help="env steps between checks")
     parser.add_argument("--cap-s", type=float, default=1800.0, help="wall-time cap of training")

@@ -1,4 +1,5 @@
-"""Neighbour lists against a brute-force search (the cell grid, tiling and list room).
+"""Neighbour lists against a brute-force search (the cell grid, tiling and list room), and the
+activity flags of active domains against a numpy box test.
 
 The lists are internal to the solver, so this test reads the working arrays directly. Exact
 set equality is the only acceptable tolerance: a missing pair silently drops a force.
@@ -70,3 +71,39 @@ def test_lists_hold_exactly_the_pairs_within_the_radius(room):
         assert all(got[k] == want[k] for k in want)
     kinds = terrain._work.typ.to_numpy()[: terrain._n_work]
     assert np.any(kinds == BODY) and np.any(kinds == SOIL)
+
+
+def test_active_domains_flag_exactly_the_particles_in_their_boxes():
+    """Two bodies at opposite ends of a bed: the soil integrated is the soil inside either
+    box, the working set holds the soil inside either box inflated by ``active_margin * h``,
+    exactly as a numpy box test finds them (the kernel tests the boxes only inside one box
+    around both, which here also holds soil in neither)."""
+    terrain = CRMTerrain(spacing=SPACING, arch="cpu", settings=SPHSettings())
+    terrain.add_soil_box((0.0, 0.0, 0.0), (1.2, 0.4, 0.16))
+    terrain.add_container((0.0, 0.0, 0.0), (1.2, 0.4, 0.24))
+    centres = np.array([[0.2, 0.2, 0.2], [1.0, 0.14, 0.2]])  # box faces off the lattice
+    for centre in centres:
+        body = terrain.add_body(np.array([[0.0, 0.0, 0.0]]))
+        terrain.set_body_state(body, centre, (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
+    size = np.array([0.26, 0.22, 0.3])
+    terrain.set_active_domain(size)
+    terrain.step()
+
+    work, n = terrain._work, terrain._n_work
+    src, typ = work.src.to_numpy()[:n], work.typ.to_numpy()[:n]
+    soil = typ == SOIL
+    working_soil = np.zeros(terrain.num_soil, bool)
+    working_soil[src[soil]] = True
+    # positions the flags were computed from: frozen soil has not moved, the rest is in xr
+    x = terrain._store.x.to_numpy()[: terrain.num_soil].astype(np.float64)
+    x[src[soil]] = work.xr.to_numpy()[:n][soil]
+
+    def inside_any(pad: float) -> np.ndarray:
+        half = 0.5 * size + pad
+        return np.any([np.all(np.abs(x - c) <= half, axis=1) for c in centres], axis=0)
+
+    active = terrain._store.act.to_numpy()[: terrain.num_soil] == 1
+    margin = terrain.settings.active_margin * terrain.h
+    assert 0 < active.sum() < 0.5 * terrain.num_soil
+    np.testing.assert_array_equal(active, inside_any(0.0))
+    np.testing.assert_array_equal(working_soil, inside_any(margin))
