@@ -1,6 +1,7 @@
 """Adami-type extrapolation of velocity (no slip) and stress onto BCE markers (crm.md §4.2).
 
-Run before every force pass. For a marker w with soil neighbours f, W_wf = W(|r_w - r_f|):
+Run at the start of every RK2 stage. For a marker w with soil neighbours f,
+W_wf = W(|r_w - r_f|):
 
     v_w = 2 v_w,prescribed - sum_f v_f W_wf / sum_f W_wf
     sigma_w = [sum_f sigma_f W_wf + sign (g - a_w) . sum_f rho_f (r_w - r_f) W_wf * I_diag]
@@ -9,7 +10,7 @@ Run before every force pass. For a marker w with soil neighbours f, W_wf = W(|r_
 with sign = -1 (Adami-consistent, default) or +1 (paper-era). The prescribed velocity and
 acceleration are the rigid-body motion at a body marker and zero at a wall. A marker without
 soil neighbours gets zero velocity and stress. The results go into the markers' pair
-records (:mod:`rover_terrain_env.terrain.records`), which the force pass reads next.
+records (:mod:`rover_terrain_env.terrain.records`), which the stage kernel reads next.
 """
 
 import taichi as ti

@@ -15,23 +15,22 @@ For every active soil particle i (sums over its neighbours j within 2h, BCE incl
   and/or PPST.
 
 For a rigid-body BCE marker k the same momentum and viscosity sums over its soil neighbours
-give a_k, and F_k = m a_k is the force of the soil on the body (§4.3). Markers are evaluated
-only when ``wrench`` is 1 (the stage whose forces are reported);
-:mod:`rover_terrain_env.terrain.wrench` then reduces them to a force and a torque per body in
-a fixed order. With a variable time step (compile-time ``variable_dt``) the kernel also
-reduces the step candidate min_i min(h/(c_s + max_j |h mu_ij|), sqrt(h/|a_i|)) (§3.2) into
-``dt_min``; ``reset_dt`` = 1 restarts that reduction.
+give a_k, and F_k = m a_k is the force of the soil on the body (§4.3);
+:mod:`rover_terrain_env.terrain.wrench` reduces them to a force and a torque per body in a
+fixed order. With a variable time step (compile-time ``variable_dt``) each soil particle also
+lowers the step candidate min_i min(h/(c_s + max_j |h mu_ij|), sqrt(h/|a_i|)) (§3.2) into
+``dt_min``. These are Taichi functions: :func:`rover_terrain_env.terrain.integrate.rk2_stage`
+evaluates them and advances each particle in the same pass.
 """
 
 import taichi as ti
 
 from rover_terrain_env.terrain import params as par
-from rover_terrain_env.terrain.grid import list_end
 from rover_terrain_env.terrain.kernels import kernel_pair, kernel_value
-from rover_terrain_env.terrain.records import R16, density, position, stress, velocity
+from rover_terrain_env.terrain.records import density, position, stress, velocity
 from rover_terrain_env.terrain.records import kind as kind_of
 from rover_terrain_env.terrain.rheology import jaumann_rate, stress_dot
-from rover_terrain_env.terrain.state import B1, BODY, F1, I1, SOIL, V3, V6, lower_to, vec6
+from rover_terrain_env.terrain.state import SOIL, lower_to, vec6
 
 #: shifting codes (compile-time)
 SHIFT_CODES = {"none": 0, "xsph": 1, "ppst": 2, "ppst_xsph": 3}
@@ -156,7 +155,7 @@ def neighbour_sums(
                 if ti.static(variable_dt):
                     mu_max = ti.max(mu_max, ti.abs(mu_ij))
                 L -= vol * vij.outer_product(gw)
-                if ti.static(not uniform):  # uniform: rate = -tr(L) (see compute_rhs)
+                if ti.static(not uniform):  # uniform: rate = -tr(L) (see soil_rhs)
                     rate += vij.dot(gw)
                 if ti.static(free_surface == 1):
                     ksum += vol * w
@@ -193,26 +192,15 @@ def momentum(
     return out
 
 
-@ti.kernel
-def compute_rhs(
-    rec: R16,
-    act: B1,
-    n: ti.i32,
-    nbr_start: I1,
-    nbr_stop: I1,
-    nbr_end: I1,
-    nbr: I1,
-    moved: F1,
-    reach: ti.f32,
-    acc: V3,
-    dsig: V6,
-    drho: F1,
-    vs: V3,
-    fs: B1,
-    wrench: ti.i32,
-    reset_dt: ti.i32,
-    dt_min: F1,
-    prm: F1,
+@ti.func
+def soil_rhs(
+    ri: ti.template(),
+    rec: ti.template(),
+    nbr: ti.template(),
+    begin: ti.i32,
+    end: ti.i32,
+    dt_min: ti.template(),
+    prm: ti.template(),
     kind: ti.template(),
     bilateral: ti.template(),
     shifting: ti.template(),
@@ -220,70 +208,79 @@ def compute_rhs(
     uniform: ti.template(),
     variable_dt: ti.template(),
 ):
-    """Derivatives of every active soil particle and the wrench on every body (see module).
+    """Time derivatives of the active soil particle with pair record ``ri`` over its list
+    ``nbr[begin:end]`` (see module).
 
-    Every particle's state is read from its pair record ``rec`` (BCE values at markers).
-
-    ``uniform`` (compile-time): all densities equal rho0 (density reset), so the pair
-    factors 1/rho^2, 2/(rho_i + rho_j) and V_j are constants taken out of the sums.
+    Returns (dv/dt [m/s^2], d sigma/dt [Pa/s] (Jaumann rate, 6 components), d rho/dt
+    [kg/m^3/s], shifting velocity [m/s], free-surface flag 0/1). ``uniform``
+    (compile-time): all densities equal rho0 (density reset), so the pair factors 1/rho^2,
+    2/(rho_i + rho_j) and V_j are constants taken out of the sums. With ``variable_dt`` the
+    particle's step candidate is lowered into ``dt_min[0]``.
     """
     h = prm[par.H]
     m = prm[par.MASS]
-    cs = prm[par.CS]
+    xi = position(ri)
+    vi = velocity(ri)
+    rhoi = density(ri)
+    sig_i = stress(ri)
+    si = sig_i / (rhoi * rhoi)
+    a, g_sum, s_sum, v_sum, L, rate, ksum, divr, xsph, ppst, mu_max = neighbour_sums(
+        xi, vi, rhoi, si, rec, nbr, begin, end, prm,
+        kind, bilateral, shifting, free_surface, uniform, variable_dt, True,
+    )  # fmt: skip
     gravity = ti.math.vec3(prm[par.GX], prm[par.GY], prm[par.GZ])
-    w_self = kernel_value(0.0, h, kind)
-    if reset_dt == 1:
-        dt_min[0] = 1.0e30
-    for i in range(n):
-        ri = rec[i]
-        t = kind_of(ri)
-        xi = position(ri)
-        vi = velocity(ri)
-        rhoi = density(ri)
-        sig_i = stress(ri)
-        si = sig_i / (rhoi * rhoi)
-        begin = nbr_start[i]
-        end = list_end(i, nbr_stop, nbr_end, moved, reach)
-        if t == SOIL and act[i] == 1:
-            a, g_sum, s_sum, v_sum, L, rate, ksum, divr, xsph, ppst, mu_max = neighbour_sums(
-                xi, vi, rhoi, si, rec, nbr, begin, end, prm,
-                kind, bilateral, shifting, free_surface, uniform, variable_dt, True,
-            )  # fmt: skip
-            a = momentum(a, g_sum, s_sum, v_sum, sig_i, rhoi, prm, uniform) + gravity
-            vol_i = m / rhoi
-            if ti.static(uniform):
-                # L, ksum, divr and xsph lack V_i; the continuity sum is -tr(L) / V_i
-                rate = -L.trace()
-                L *= vol_i
-                ksum *= vol_i
-                divr *= vol_i
-                xsph *= vol_i
-            ksum += w_self * vol_i
-            acc[i] = a
-            dsig[i] = jaumann_rate(sig_i, L, prm)
-            drho[i] = m * rate
-            shift = prm[par.XSPH_EPS] * xsph
-            if ti.static(shifting >= 2):
-                speed = vi.norm()
-                push = speed * ppst
-                limit = _PPST_LIMIT * speed
-                if push.norm() > limit:
-                    push *= limit / (push.norm() + 1e-12)
-                shift += push
-            vs[i] = shift
-            flag = 0
-            if ti.static(free_surface == 1):
-                flag = ti.cast(ksum < prm[par.FS_THRESHOLD], ti.i32)
-            if ti.static(free_surface == 2):
-                flag = ti.cast(divr < prm[par.FS_THRESHOLD], ti.i32)
-            fs[i] = ti.cast(flag, ti.i8)
-            if ti.static(variable_dt):
-                dt_cfl = h / (cs + h * mu_max)
-                dt_acc = ti.sqrt(h / ti.max(a.norm(), 1e-12))
-                lower_to(dt_min, 0, ti.min(dt_cfl, dt_acc))
-        elif t == BODY and wrench == 1:
-            sums = neighbour_sums(
-                xi, vi, rhoi, si, rec, nbr, begin, end, prm,
-                kind, bilateral, shifting, free_surface, uniform, variable_dt, False,
-            )  # fmt: skip
-            acc[i] = momentum(sums[0], sums[1], sums[2], sums[3], sig_i, rhoi, prm, uniform)
+    a = momentum(a, g_sum, s_sum, v_sum, sig_i, rhoi, prm, uniform) + gravity
+    vol_i = m / rhoi
+    if ti.static(uniform):
+        # L, ksum, divr and xsph lack V_i; the continuity sum is -tr(L) / V_i
+        rate = -L.trace()
+        L *= vol_i
+        ksum *= vol_i
+        divr *= vol_i
+        xsph *= vol_i
+    ksum += kernel_value(0.0, h, kind) * vol_i
+    shift = prm[par.XSPH_EPS] * xsph
+    if ti.static(shifting >= 2):
+        speed = vi.norm()
+        push = speed * ppst
+        limit = _PPST_LIMIT * speed
+        if push.norm() > limit:
+            push *= limit / (push.norm() + 1e-12)
+        shift += push
+    flag = 0
+    if ti.static(free_surface == 1):
+        flag = ti.cast(ksum < prm[par.FS_THRESHOLD], ti.i32)
+    if ti.static(free_surface == 2):
+        flag = ti.cast(divr < prm[par.FS_THRESHOLD], ti.i32)
+    if ti.static(variable_dt):
+        dt_cfl = h / (prm[par.CS] + h * mu_max)
+        dt_acc = ti.sqrt(h / ti.max(a.norm(), 1e-12))
+        lower_to(dt_min, 0, ti.min(dt_cfl, dt_acc))
+    return a, jaumann_rate(sig_i, L, prm), m * rate, shift, flag
+
+
+@ti.func
+def marker_acceleration(
+    ri: ti.template(),
+    rec: ti.template(),
+    nbr: ti.template(),
+    begin: ti.i32,
+    end: ti.i32,
+    prm: ti.template(),
+    kind: ti.template(),
+    bilateral: ti.template(),
+    shifting: ti.template(),
+    free_surface: ti.template(),
+    uniform: ti.template(),
+    variable_dt: ti.template(),
+) -> ti.math.vec3:
+    """a_k [m/s^2] of the body marker with pair record ``ri`` from its soil list (momentum
+    and viscosity, no gravity): F_k = m a_k is the force of the soil on the body."""
+    xi = position(ri)
+    rhoi = density(ri)
+    sig_i = stress(ri)
+    sums = neighbour_sums(
+        xi, velocity(ri), rhoi, sig_i / (rhoi * rhoi), rec, nbr, begin, end, prm,
+        kind, bilateral, shifting, free_surface, uniform, variable_dt, False,
+    )  # fmt: skip
+    return momentum(sums[0], sums[1], sums[2], sums[3], sig_i, rhoi, prm, uniform)

@@ -8,6 +8,10 @@ Body state rows (``nb x 19`` float32, world frame): position [m] 0:3, quaternion
 import taichi as ti
 
 from rover_terrain_env.terrain import params as par
+from rover_terrain_env.terrain.forces import marker_acceleration, soil_rhs
+from rover_terrain_env.terrain.grid import list_end
+from rover_terrain_env.terrain.records import R16
+from rover_terrain_env.terrain.records import kind as kind_of
 from rover_terrain_env.terrain.rheology import return_map
 from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6, raise_to
 
@@ -60,8 +64,59 @@ def refresh_markers(typ: B1, src: I1, n: ti.i32, stored_x: V3, wx: V3):
             wx[s] = stored_x[src[s]]
 
 
+@ti.func
+def advance_soil(
+    i: ti.i32,
+    a: ti.math.vec3,
+    dsig: ti.template(),
+    drho: ti.f32,
+    shift: ti.math.vec3,
+    free_surface: ti.i32,
+    dt: ti.f32,
+    first: ti.i32,
+    reset_density: ti.i32,
+    x: ti.template(),
+    v: ti.template(),
+    sig: ti.template(),
+    rho: ti.template(),
+    x0: ti.template(),
+    v0: ti.template(),
+    sig0: ti.template(),
+    rho0: ti.template(),
+    prm: ti.template(),
+    moved: ti.template(),
+):
+    """y_i = y0_i + dt f_i for soil particle i, with f its derivatives (:func:`soil_rhs`):
+    the position with the current velocity plus the shift, the stress by the mu(I) return
+    map. Stage 1 (first = 1) first saves y_i into y0_i and raises ``moved[0]`` to the
+    particle's displacement [m]."""
+    if first == 1:
+        x0[i] = x[i]
+        v0[i] = v[i]
+        sig0[i] = sig[i]
+        rho0[i] = rho[i]
+    x[i] = x0[i] + dt * (v[i] + shift)
+    if first == 1:
+        raise_to(moved, 0, (x[i] - x0[i]).norm())
+    v[i] = v0[i] + dt * a
+    sig[i] = return_map(sig0[i] + dt * dsig, sig0[i], dt, free_surface, prm)
+    if reset_density == 1:
+        rho[i] = prm[par.RHO0]
+    else:
+        rho[i] = rho0[i] + dt * drho
+
+
 @ti.kernel
 def rk2_stage(
+    rec: R16,
+    act: B1,
+    n: ti.i32,
+    nbr_start: I1,
+    nbr_stop: I1,
+    nbr_end: I1,
+    nbr: I1,
+    moved: F1,
+    reach: ti.f32,
     x: V3,
     v: V3,
     sig: V6,
@@ -71,45 +126,52 @@ def rk2_stage(
     sig0: V6,
     rho0: F1,
     acc: V3,
-    dsig: V6,
-    drho: F1,
-    vs: V3,
-    fs: B1,
-    typ: B1,
-    act: B1,
-    n: ti.i32,
     dt: ti.f32,
     first: ti.i32,
     reset_density: ti.i32,
+    dt_min: F1,
     prm: F1,
-    moved: F1,
+    kind: ti.template(),
+    bilateral: ti.template(),
+    shifting: ti.template(),
+    free_surface: ti.template(),
+    uniform: ti.template(),
+    variable_dt: ti.template(),
 ):
-    """One explicit sub-step from the saved state y0: y = y0 + dt f(current).
+    """One explicit RK2 sub-step of the working set from the saved state y0: y = y0 + dt f.
 
-    Stage 1 (first = 1) saves y_n into y0 and steps dt/2; stage 2 steps the full dt from y_n
-    with the midpoint derivatives, the position with the midpoint velocity (RK2 midpoint).
-    Stage 1 also records in ``moved[0]`` the largest soil displacement of the half step [m]
-    (the stage-2 pair loops check it against the tightened lists).
+    Every active soil particle evaluates its derivatives f from the pair records
+    (:func:`~rover_terrain_env.terrain.forces.soil_rhs`) and advances at once
+    (:func:`advance_soil`): all neighbour state is read from the records, a copy packed
+    before the pass, so no particle sees another's update. Stage 1 (first = 1) saves y_n into
+    y0, steps dt/2, records in ``moved[0]`` the largest soil displacement of the half step
+    [m] (the stage-2 pair loops check it against the tightened lists; stage 1 runs with an
+    unlimited ``reach``) and restarts the step-size reduction ``dt_min``. Stage 2 steps the
+    full dt from y_n with the midpoint derivatives and leaves on every body marker its
+    acceleration a_k in ``acc`` for the wrench.
     """
     if first == 1:
         moved[0] = 0.0
+        dt_min[0] = 1.0e30
     for i in range(n):
-        if typ[i] == SOIL and act[i] == 1:
-            if first == 1:
-                x0[i] = x[i]
-                v0[i] = v[i]
-                sig0[i] = sig[i]
-                rho0[i] = rho[i]
-            x[i] = x0[i] + dt * (v[i] + vs[i])
-            if first == 1:
-                raise_to(moved, 0, (x[i] - x0[i]).norm())
-            v[i] = v0[i] + dt * acc[i]
-            trial = sig0[i] + dt * dsig[i]
-            sig[i] = return_map(trial, sig0[i], dt, ti.cast(fs[i], ti.i32), prm)
-            if reset_density == 1:
-                rho[i] = prm[par.RHO0]
-            else:
-                rho[i] = rho0[i] + dt * drho[i]
+        ri = rec[i]
+        t = kind_of(ri)
+        begin = nbr_start[i]
+        end = list_end(i, nbr_stop, nbr_end, moved, reach)
+        if t == SOIL and act[i] == 1:
+            a, dsig, drho, shift, surface = soil_rhs(
+                ri, rec, nbr, begin, end, dt_min, prm,
+                kind, bilateral, shifting, free_surface, uniform, variable_dt,
+            )  # fmt: skip
+            advance_soil(
+                i, a, dsig, drho, shift, surface, dt, first, reset_density,
+                x, v, sig, rho, x0, v0, sig0, rho0, prm, moved,
+            )  # fmt: skip
+        elif t == BODY and first == 0:
+            acc[i] = marker_acceleration(
+                ri, rec, nbr, begin, end, prm,
+                kind, bilateral, shifting, free_surface, uniform, variable_dt,
+            )  # fmt: skip
 
 
 @ti.func

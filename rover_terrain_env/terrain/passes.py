@@ -1,8 +1,10 @@
-"""The two phases of an RK2 stage on the working set: a force pass and an explicit update.
+"""One RK2 stage on the working set, as the solver runs it twice per step.
 
-A force pass packs the pair records, extrapolates velocity and stress onto the BCE markers
-(Adami) and then evaluates the SPH right-hand side; the update advances the active soil from
-the saved start-of-step state (see :func:`rover_terrain_env.terrain.integrate.rk2_stage`).
+A stage packs the pair records, extrapolates velocity and stress onto the BCE markers (Adami),
+then evaluates the SPH right-hand side of every active soil particle and advances it from the
+saved start-of-step state in the same pass
+(:func:`rover_terrain_env.terrain.integrate.rk2_stage`); stage 2 also reduces the marker
+forces to one wrench per body.
 """
 
 from __future__ import annotations
@@ -10,14 +12,13 @@ from __future__ import annotations
 import taichi as ti
 
 from rover_terrain_env.terrain.bce import extrapolate_bce
-from rover_terrain_env.terrain.forces import compute_rhs
 from rover_terrain_env.terrain.integrate import rk2_stage
 from rover_terrain_env.terrain.records import pack_records
 from rover_terrain_env.terrain.state import MarkerArrays, WorkingArrays
 from rover_terrain_env.terrain.wrench import WrenchReducer
 
 
-def force_pass(
+def stage(
     work: WorkingArrays,
     n_work: int,
     markers: MarkerArrays,
@@ -29,49 +30,36 @@ def force_pass(
     codes: tuple,
     moved: ti.Ndarray,
     reach: float,
+    dt: float,
+    reset_density: bool,
 ) -> None:
-    """BCE extrapolation and derivatives of ``n_work`` working particles.
+    """One RK2 stage of ``n_work`` working particles: records, BCE, derivatives and update.
 
     Args:
         work, n_work: working arrays and how many entries are in use.
         markers, marker_offset: body-marker arrays and the storage index of the first marker.
         prm: packed parameters; body_state: ``nb x 19`` body rows.
-        wrench: the per-body reduction to fill, or None to skip the markers (the stage-1
-            pass, which also restarts the step-size reduction).
-        dt_min: 1-entry reduction of the variable-step candidate.
+        wrench: None for stage 1 (half step from y_n, saving y_n); for stage 2 (full step with
+            the midpoint derivatives) the per-body reduction of the marker forces to fill.
+        dt_min: 1-entry reduction of the variable-step candidate (restarted by stage 1).
         codes: compile-time switches (kernel, bilateral, shifting, free surface, uniform,
             variable step).
         moved, reach: the pair loops use the tightened lists while ``moved[0]`` (soil
-            displacement since the tightening [m]) is at most ``reach`` [m], else whole lists.
+            displacement since the tightening [m], written by stage 1) is at most ``reach``
+            [m], else whole lists.
+        dt: the step of this stage [s]; reset_density: keep every density at rho0.
     """
     w = work
+    first = 1 if wrench is None else 0
     pack_records(w.x, w.v, w.sig, w.rho, w.typ, w.act, n_work, w.rec)
     extrapolate_bce(
         w.rec, w.typ, w.src, n_work, w.nbr_start, w.nbr_stop, w.nbr_end, w.nbr, moved, reach,
         markers.vel, markers.acc, marker_offset, prm, codes[0],
     )  # fmt: skip
-    compute_rhs(
+    rk2_stage(
         w.rec, w.act, n_work, w.nbr_start, w.nbr_stop, w.nbr_end, w.nbr, moved, reach,
-        w.acc, w.dsig, w.drho, w.vs, w.fs, 0 if wrench is None else 1,
-        1 if wrench is None else 0, dt_min, prm, *codes,
+        w.x, w.v, w.sig, w.rho, w.x0, w.v0, w.sig0, w.rho0, w.acc,
+        dt, first, 1 if reset_density else 0, dt_min, prm, *codes,
     )  # fmt: skip
     if wrench is not None:
         wrench.reduce(w.x, w.acc, body_state, prm)
-
-
-def update(
-    work: WorkingArrays,
-    n_work: int,
-    dt: float,
-    first: bool,
-    reset_density: bool,
-    prm: ti.Ndarray,
-    moved: ti.Ndarray,
-) -> None:
-    """Advance the active soil by ``dt`` [s] from the start-of-step state (RK2 stage); the
-    first stage writes its largest displacement [m] to ``moved[0]``."""
-    w = work
-    rk2_stage(
-        w.x, w.v, w.sig, w.rho, w.x0, w.v0, w.sig0, w.rho0, w.acc, w.dsig, w.drho, w.vs,
-        w.fs, w.typ, w.act, n_work, dt, 1 if first else 0, 1 if reset_density else 0, prm, moved,
-    )  # fmt: skip

@@ -348,7 +348,7 @@ class CRMTerrain:
 
     def body_wrench(self, body: int) -> tuple[np.ndarray, np.ndarray]:
         """Force [N] and torque about the body origin [N m] of the soil on ``body``, world
-        frame, from the last force pass of the last step (zeros before the first step and
+        frame, from stage 2 of the last step (zeros before the first step and
         right after a restore)."""
         b = self._check_body(body)
         if self._wrench_cache is None:
@@ -495,11 +495,9 @@ class CRMTerrain:
         dt = self.dt
         w, n, reset = self._work, self._n_work, self.settings.density_reset
         pass_args = (self._markers, self._marker_offset, self._prm, self._body_dev)
-        codes, moved = self._codes, self._moved
-        passes.force_pass(w, n, *pass_args, None, self._dt_min, codes, moved, _UNLIMITED)
-        passes.update(w, n, 0.5 * dt, True, reset, self._prm, moved)
-        passes.force_pass(w, n, *pass_args, self._wrench, self._dt_min, codes, moved, reach)
-        passes.update(w, n, dt, False, reset, self._prm, moved)
+        codes, moved, dt_min = self._codes, self._moved, self._dt_min
+        passes.stage(w, n, *pass_args, None, dt_min, codes, moved, _UNLIMITED, 0.5 * dt, reset)
+        passes.stage(w, n, *pass_args, self._wrench, dt_min, codes, moved, reach, dt, reset)
         self._storage_stale = True
         self._wrench_cache = None
         self.time += dt
@@ -634,7 +632,7 @@ class CRMTerrain:
         self._working_valid = False
         self._storage_stale = False
         zeros = np.zeros((len(self._body_markers), 3))
-        self._wrench_cache = (zeros, zeros.copy())  # no force pass since the restore
+        self._wrench_cache = (zeros, zeros.copy())  # no stage since the restore
 
     # ------------------------------------------------------------------ sizes
     @property

@@ -89,8 +89,8 @@ class WorkingArrays:
     """Sorted extended-active particles with room for ``capacity`` of them.
 
     Same meaning as storage for x, v, sig, rho, typ, act; x0, v0, sig0, rho0 are the state at
-    the start of the RK2 step; acc [m/s^2], dsig [Pa/s], drho [kg/m^3/s] the time derivatives;
-    vs the shifting velocity [m/s]; fs the free-surface flag; src the storage index; rec the
+    the start of the RK2 step; acc [m/s^2] the acceleration of each body marker by the soil
+    (the soil's own derivatives never leave the stage kernel); src the storage index; rec the
     packed pair records (:mod:`rover_terrain_env.terrain.records`); xr the
     position at the last neighbour rebuild [m]; list i is ``nbr[nbr_start[i]:nbr_stop[i]]``
     (``nbr_start`` has ``capacity + 1`` entries; room may be left up to ``nbr_start[i + 1]``);
@@ -102,10 +102,10 @@ class WorkingArrays:
         self.capacity = capacity
         n = capacity
         self.x, self.v, self.x0, self.v0 = (_vec(n, 3) for _ in range(4))
-        self.sig, self.sig0, self.dsig = (_vec(n, 6) for _ in range(3))
-        self.rho, self.rho0, self.drho = (_scalar(n, ti.f32) for _ in range(3))
-        self.acc, self.vs, self.xr = (_vec(n, 3) for _ in range(3))
-        self.typ, self.act, self.fs = (_scalar(n, ti.i8) for _ in range(3))
+        self.sig, self.sig0 = _vec(n, 6), _vec(n, 6)
+        self.rho, self.rho0 = _scalar(n, ti.f32), _scalar(n, ti.f32)
+        self.acc, self.xr = _vec(n, 3), _vec(n, 3)
+        self.typ, self.act = _scalar(n, ti.i8), _scalar(n, ti.i8)
         self.src = _scalar(n, ti.i32)
         self.rec = _vec(n, 16)
         self.nbr_start = _scalar(n + 1, ti.i32)
@@ -128,16 +128,12 @@ class WorkingArrays:
             "v0",
             "sig",
             "sig0",
-            "dsig",
             "rho",
             "rho0",
-            "drho",
             "acc",
-            "vs",
             "xr",
             "typ",
             "act",
-            "fs",
             "src",
             "rec",
             "nbr_start",
