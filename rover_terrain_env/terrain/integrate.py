@@ -175,6 +175,16 @@ def rk2_stage(
 
 
 @ti.func
+def raise_bits_to(target: ti.template(), index: ti.i32, value: ti.f32):
+    """target[index] = max(target[index], value) for a finite value >= 0 kept in an int32 array
+    as its float32 bit pattern: non-negative IEEE-754 floats order like their bits read as
+    integers, so an integer maximum is the float maximum."""
+    bits = ti.bit_cast(value, ti.i32)
+    if bits > target[index]:
+        ti.atomic_max(target[index], bits)
+
+
+@ti.func
 def is_finite(value: ti.f32) -> ti.i32:
     exponent = ti.bit_cast(value, ti.i32) & 0x7F800000
     return ti.cast(exponent != 0x7F800000, ti.i32)
@@ -193,19 +203,17 @@ def check_state(
     domain_hi: ti.math.vec3,
     prm: F1,
     counts: I1,
-    extremes: F1,
 ):
     """Count non-finite, too fast and escaped soil; escaped soil is frozen and marked.
 
-    counts: [non-finite, too fast, escaped, sample index of each]; extremes: [max speed,
-    max displacement of active soil since the last neighbour rebuild] (body markers follow
-    their prescribed motion; the terrain bounds their displacement from the body poses).
+    counts (8 entries, one transfer to the host): [non-finite, too fast, escaped, a sample
+    index of each, max speed [m/s], max displacement of active soil since the last neighbour
+    rebuild [m]], the last two as float32 bit patterns (:func:`raise_bits_to`; body markers
+    follow their prescribed motion, the terrain bounds their displacement from the poses).
     """
     limit = prm[par.SPEED_LIMIT]
-    for k in range(6):  # runs before the particle loop (separate task, same launch)
-        counts[k] = 0
-    for k in range(2):
-        extremes[k] = 0.0
+    for k in range(8):  # runs before the particle loop (separate task, same launch);
+        counts[k] = 0  # the bits of 0.0 are 0
     for i in range(n):
         if typ[i] == SOIL and act[i] == 1:
             xi = x[i]
@@ -218,8 +226,8 @@ def check_state(
                 counts[3] = src[i]
             else:
                 speed = vi.norm()
-                raise_to(extremes, 0, speed)
-                raise_to(extremes, 1, (xi - xr[i]).norm())
+                raise_bits_to(counts, 6, speed)
+                raise_bits_to(counts, 7, (xi - xr[i]).norm())
                 if speed > limit:
                     ti.atomic_add(counts[1], 1)
                     counts[4] = src[i]

@@ -31,8 +31,7 @@ class DivergenceMonitor:
         self.escaped = 0
         self.max_speed = 0.0  # largest active soil speed of the last check [m/s]
         self.max_displacement = 0.0  # largest soil displacement since the rebuild [m]
-        self._counts = ti.ndarray(dtype=ti.i32, shape=6)
-        self._extremes = ti.ndarray(dtype=ti.f32, shape=2)
+        self._counts = ti.ndarray(dtype=ti.i32, shape=8)  # see check_state
         self._lo, self._hi = (ti.math.vec3(*b.astype(np.float32)) for b in domain)
 
     def check(self, work: WorkingArrays, n_work: int, prm: ti.Ndarray) -> tuple[str, int] | None:
@@ -44,10 +43,10 @@ class DivergenceMonitor:
         w = work
         check_state(
             w.x, w.v, w.typ, w.act, w.src, w.xr, n_work, self._lo, self._hi, prm,
-            self._counts, self._extremes,
+            self._counts,
         )  # fmt: skip
         counts = self._counts.to_numpy()
-        extremes = self._extremes.to_numpy()
+        extremes = counts[6:8].view(np.float32)
         self.max_speed = float(extremes[0])
         self.max_displacement = float(extremes[1])
         if counts[0]:

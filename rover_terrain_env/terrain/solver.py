@@ -357,10 +357,8 @@ class CRMTerrain:
                 self._wrench_cache = (zeros, zeros.copy())
             else:
                 n = len(self._body_markers)
-                self._wrench_cache = (
-                    self._wrench.force.to_numpy()[:n].astype(np.float64),
-                    self._wrench.torque.to_numpy()[:n].astype(np.float64),
-                )
+                wrench = self._wrench.wrench.to_numpy()[:n].astype(np.float64)
+                self._wrench_cache = (wrench[:, 0], wrench[:, 1])
         force, torque = self._wrench_cache
         return force[b].copy(), torque[b].copy()
 

@@ -44,8 +44,7 @@ def reduce_wrench(
     prm: F1,
     part_force: V3,
     part_torque: V3,
-    force: V3,
-    torque: V3,
+    wrench: ti.types.ndarray(dtype=ti.math.vec3, ndim=2),
 ):
     """Chunk partial sums, then per-body sums of the chunks (two tasks, run in order)."""
     m = prm[par.MASS]
@@ -61,14 +60,14 @@ def reduce_wrench(
             t_sum += (x[s] - origin).cross(f)
         part_force[c] = f_sum
         part_torque[c] = t_sum
-    for b in range(force.shape[0]):
+    for b in range(wrench.shape[0]):
         f_sum = ti.math.vec3(0.0)
         t_sum = ti.math.vec3(0.0)
         for c in range(body_chunk_start[b], body_chunk_start[b + 1]):
             f_sum += part_force[c]
             t_sum += part_torque[c]
-        force[b] = f_sum
-        torque[b] = t_sum
+        wrench[b, 0] = f_sum
+        wrench[b, 1] = t_sum
 
 
 def _int_array(values: np.ndarray) -> ti.Ndarray:
@@ -81,7 +80,7 @@ def _int_array(values: np.ndarray) -> ti.Ndarray:
 
 
 class WrenchReducer:
-    """Chunk tables, marker slots and the per-body force and torque arrays.
+    """Chunk tables, marker slots and the per-body wrench array.
 
     Args:
         marker_counts: markers of each body, in body order (each >= 1).
@@ -105,8 +104,9 @@ class WrenchReducer:
         self.part_force = ti.ndarray(dtype=ti.math.vec3, shape=max(self.num_chunks, 1))
         self.part_torque = ti.ndarray(dtype=ti.math.vec3, shape=max(self.num_chunks, 1))
         nb = max(len(counts), 1)
-        self.force = ti.ndarray(dtype=ti.math.vec3, shape=nb)  # [N], world frame
-        self.torque = ti.ndarray(dtype=ti.math.vec3, shape=nb)  # [N m], about the origin
+        # nb x 2: force [N] and torque about the body origin [N m], world frame (one array,
+        # so the host reads both with one transfer)
+        self.wrench = ti.ndarray(dtype=ti.math.vec3, shape=(nb, 2))
 
     def reindex(self, typ: ti.Ndarray, src: ti.Ndarray, n_work: int, marker_offset: int) -> None:
         """Record where each marker sits in the working set (after every rebuild)."""
@@ -114,14 +114,14 @@ class WrenchReducer:
             index_markers(typ, src, n_work, marker_offset, self.slot)
 
     def reduce(self, x: ti.Ndarray, acc: ti.Ndarray, body_state: ti.Ndarray, prm) -> None:
-        """Fill ``force`` and ``torque`` from the marker accelerations of the last pass."""
+        """Fill ``wrench`` from the marker accelerations of the last stage."""
         if self.num_chunks:
             reduce_wrench(
                 x, acc, self.slot, self.chunk_start, self.chunk_body, self.num_chunks,
                 self.body_chunk_start, body_state, prm, self.part_force, self.part_torque,
-                self.force, self.torque,
+                self.wrench,
             )  # fmt: skip
 
     def nbytes(self) -> int:
         """Bytes of the reduction arrays."""
-        return 4 * self.slot.shape[0] + 24 * (self.part_force.shape[0] + self.force.shape[0])
+        return 4 * self.slot.shape[0] + 24 * (self.part_force.shape[0] + self.wrench.shape[0])
