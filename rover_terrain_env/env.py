@@ -254,14 +254,14 @@ class RoverCRMEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
                 self._control_period, steering=float(action[0]), throttle=throttle
             )
         status = self._episode.status
-        failed = status not in (None, "ok", "timeout")
+        truncated = status == "timeout"
+        terminated = status is not None and not truncated
+        failed = terminated and status != "ok"
         charged_time = self._episode.time_limit if failed else None
         terms = self._episode.metrics.objective_terms_so_far(self._weights, charged_time)
         increment = terms - self._terms
         self._terms = terms
         reward = -float(increment.sum())
-        truncated = status == "timeout"
-        terminated = status is not None and not truncated
         info = self._info(reward_terms=-increment)
         if status is not None:
             result = self._episode.result()

@@ -269,18 +269,16 @@ def marker_acceleration(
     prm: ti.template(),
     kind: ti.template(),
     bilateral: ti.template(),
-    shifting: ti.template(),
-    free_surface: ti.template(),
     uniform: ti.template(),
-    variable_dt: ti.template(),
 ) -> ti.math.vec3:
     """a_k [m/s^2] of the body marker with pair record ``ri`` from its soil list (momentum
-    and viscosity, no gravity): F_k = m a_k is the force of the soil on the body."""
+    and viscosity, no gravity): F_k = m a_k is the force of the soil on the body. The soil-only
+    sums (shifting, free surface, step size) are compiled out."""
     xi = position(ri)
     rhoi = density(ri)
     sig_i = stress(ri)
     sums = neighbour_sums(
         xi, velocity(ri), rhoi, sig_i / (rhoi * rhoi), rec, nbr, begin, end, prm,
-        kind, bilateral, shifting, free_surface, uniform, variable_dt, False,
+        kind, bilateral, 0, 0, uniform, False, False,
     )  # fmt: skip
     return momentum(sums[0], sums[1], sums[2], sums[3], sig_i, rhoi, prm, uniform)

@@ -168,10 +168,7 @@ def rk2_stage(
                 x, v, sig, rho, x0, v0, sig0, rho0, prm, moved,
             )  # fmt: skip
         elif t == BODY and first == 0:
-            acc[i] = marker_acceleration(
-                ri, rec, nbr, begin, end, prm,
-                kind, bilateral, shifting, free_surface, uniform, variable_dt,
-            )  # fmt: skip
+            acc[i] = marker_acceleration(ri, rec, nbr, begin, end, prm, kind, bilateral, uniform)
 
 
 @ti.func

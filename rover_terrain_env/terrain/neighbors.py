@@ -15,7 +15,7 @@ from rover_terrain_env.terrain.state import GROWTH, StorageArrays, WorkingArrays
 GRID_PAD_CELLS = 2  # empty cells around the particles' bounding box [-]
 GRID_TOP_PAD = 0.3  # extra grid height above the soil for bodies [m]
 _REACH_PAD = 1e-4  # [m]: >> the float32 spacing of coordinates below 100 m (7.6e-6 m)
-PAIRS_PER_PARTICLE = 16  # first guess of the mean list length [-]; grown to 1.25 x the need
+PAIRS_PER_PARTICLE = 16  # first guess of the mean list length [-]; grown to 1.02 x the need
 
 
 class NeighborSearch:

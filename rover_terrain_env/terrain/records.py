@@ -4,9 +4,9 @@ The pair loops read, for every neighbour j, its position, velocity, stress, dens
 Kept in separate arrays these are four or five scattered loads per pair; packed into one
 64-byte record per working particle they are one cache line (with the tiled sort order of
 :mod:`rover_terrain_env.terrain.grid`, a force pass ran about 1.45 times faster on the 2-core
-CPU than with separate arrays in x-fastest order). Records are a copy: the update
-kernels keep the separate working arrays, and :func:`pack_records` refreshes the copy before
-each RK2 stage.
+CPU than with separate arrays in x-fastest order). Records are a copy: the RK2 stage
+advances the separate working arrays, and :func:`pack_records` refreshes the copy before
+each stage.
 
 Layout of a record (float32): position [m] 0:3, velocity [m/s] 3:6, stress (xx, yy, zz, xy,
 xz, yz) [Pa] 6:12, density [kg/m^3] 12, type code 13 (as a float), 14:16 unused.
