@@ -16,7 +16,7 @@ records (:mod:`rover_terrain_env.terrain.records`), which the stage kernel reads
 import taichi as ti
 
 from rover_terrain_env.terrain import params as par
-from rover_terrain_env.terrain.grid import list_end
+from rover_terrain_env.terrain.grid import list_end, tighten_list
 from rover_terrain_env.terrain.kernels import kernel_value
 from rover_terrain_env.terrain.records import R16, density, make_record, position, stress, velocity
 from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, vec6
@@ -34,12 +34,16 @@ def extrapolate_bce(
     nbr: I1,
     moved: F1,
     reach: ti.f32,
+    tight2: ti.f32,
     marker_vel: V3,
     marker_acc: V3,
     marker_offset: ti.i32,
     prm: F1,
     kind: ti.template(),
 ):
+    """Write the BCE velocity and stress of every wall and body marker into its pair record
+    (module docstring); with ``tight2`` > 0 [m^2] first tighten its list to that radius
+    (stage 1 of a step between rebuilds, :func:`~rover_terrain_env.terrain.grid.tighten_list`)."""
     h = prm[par.H]
     support2 = (2.0 * h) ** 2
     gravity = ti.math.vec3(prm[par.GX], prm[par.GY], prm[par.GZ])
@@ -47,11 +51,15 @@ def extrapolate_bce(
         t = ti.cast(typ[i], ti.i32)
         if t != SOIL and t != ESCAPED:
             xi = position(rec[i])
+            begin = nbr_start[i]
+            end = list_end(i, nbr_stop, nbr_end, moved, reach)
+            if tight2 > 0.0:
+                end = tighten_list(i, xi, rec, nbr, begin, nbr_stop[i], tight2, nbr_end)
             w_sum = 0.0
             v_sum = ti.math.vec3(0.0)
             s_sum = vec6(0.0)
             r_sum = ti.math.vec3(0.0)
-            for p in range(nbr_start[i], list_end(i, nbr_stop, nbr_end, moved, reach)):
+            for p in range(begin, end):
                 rj = rec[nbr[p]]
                 rij = xi - position(rj)
                 r2 = rij.dot(rij)

@@ -21,8 +21,8 @@ One rebuild (crm.md §1.4, done here with a counting sort instead of a radix sor
    ``nbr[nbr_start[i]:nbr_stop[i]]`` (room may be left up to ``nbr_start[i + 1]``).
    BCE markers list only soil neighbours; frozen (extended but inactive) soil lists none.
 
-Between rebuilds, :func:`tighten_lists` moves the pairs that can come within 2h during the
-next step to the front of each list, so the pair loops skip most of the skin.
+Between rebuilds, stage 1 of a step moves the pairs that can come within 2h during the step
+to the front of each list (:func:`tighten_list`), so the pair loops skip most of the skin.
 
 Cells are cubes of half the list radius, searched +-2 cells around a particle's own cell.
 Particles outside the grid are clamped into the border cells, which keeps the search exact:
@@ -35,6 +35,7 @@ x-fastest order with separate arrays.
 import taichi as ti
 
 from rover_terrain_env.terrain.records import R16, kind, make_record, position
+from rover_terrain_env.terrain.runtime import small_loops_serial
 from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6, WALL
 
 CELL_REACH = 2  # cells per list radius: cells are radius / 2, searched +-2 cells
@@ -314,6 +315,7 @@ def reserve_lists(
     them at one rebuild into the soil by the next (the cause of nearly every overflow in a
     rover episode), and markers are few.
     """
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for i in range(n):
         room = 0
         t = kind(rec[i])
@@ -363,8 +365,10 @@ def room_from_lengths(n: ti.i32, nbr_start: I1, nbr_stop: I1, nbr_end: I1):
     """After a fill that overflowed: each list's exact length (the fill counts past its room,
     ``nbr_stop - nbr_start``) becomes its room in ``nbr_start``, ready for the scan.
     ``nbr_end`` is scratch (the next fill rewrites it)."""
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for i in range(n):
         nbr_end[i] = nbr_stop[i] - nbr_start[i]
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for i in range(n):  # a new task: every length is read before any start is overwritten
         nbr_start[i] = nbr_end[i]
     nbr_start[n] = 0
@@ -376,6 +380,7 @@ def record_counts(
 ):
     """Remember each list's length by storage index for the next :func:`reserve_lists`
     (-1 for particles without a list: frozen soil may be active next time)."""
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for i in range(n):
         length = -1
         if needs_list(kind(rec[i]), ti.cast(act[i], ti.i32)) == 1:
@@ -386,27 +391,37 @@ def record_counts(
 @ti.func
 def list_end(i: ti.i32, nbr_stop: I1, nbr_end: I1, moved: F1, reach: ti.f32) -> ti.i32:
     """End of the part of i's list a pair loop visits: the tightened front while the soil has
-    moved at most ``reach`` [m] since :func:`tighten_lists` (``moved[0]``), else all of it."""
+    moved at most ``reach`` [m] since :func:`tighten_list` (``moved[0]``), else all of it."""
     end = nbr_end[i]
     if moved[0] > reach:
         end = nbr_stop[i]
     return end
 
 
-@ti.kernel
-def tighten_lists(
-    x: V3, n: ti.i32, nbr_start: I1, nbr_stop: I1, nbr: I1, nbr_end: I1, radius2: ti.f32
-):
-    """Reorder each list in place so the neighbours closer than sqrt(radius2) come first (in
-    their previous relative order) and set nbr_end to the end of that part."""
-    for i in range(n):
-        xi = x[i]
-        front = nbr_start[i]
-        for p in range(nbr_start[i], nbr_stop[i]):
-            j = nbr[p]
-            d = xi - x[j]
-            if d.dot(d) < radius2:
-                nbr[p] = nbr[front]
-                nbr[front] = j
-                front += 1
-        nbr_end[i] = front
+@ti.func
+def tighten_list(
+    i: ti.i32,
+    xi: ti.math.vec3,
+    rec: ti.template(),
+    nbr: ti.template(),
+    begin: ti.i32,
+    stop: ti.i32,
+    radius2: ti.f32,
+    nbr_end: ti.template(),
+) -> ti.i32:
+    """Reorder the list ``nbr[begin:stop]`` of particle i (at ``xi`` [m]) in place so the
+    neighbours closer than sqrt(radius2) [m] come first, in their previous relative order, set
+    ``nbr_end[i]`` to the end of that part and return it. Positions come from the pair
+    records; a pass calls it for its own particle just before summing over the front, so the
+    records are in cache and the contributing pairs are summed in the order of the full list.
+    """
+    front = begin
+    for p in range(begin, stop):
+        j = nbr[p]
+        d = xi - position(rec[j])
+        if d.dot(d) < radius2:
+            nbr[p] = nbr[front]
+            nbr[front] = j
+            front += 1
+    nbr_end[i] = front
+    return front

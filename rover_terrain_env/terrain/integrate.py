@@ -1,4 +1,4 @@
-"""Time integration kernels: rigid-body markers, RK2 stages, divergence checks.
+"""Time integration kernels: rigid-body markers, RK2 stages (with the divergence check).
 
 Body state rows (``nb x 19`` float32, world frame): position [m] 0:3, quaternion (w, x, y, z)
 3:7, linear velocity [m/s] 7:10, angular velocity [rad/s] 10:13, linear acceleration [m/s^2]
@@ -9,10 +9,11 @@ import taichi as ti
 
 from rover_terrain_env.terrain import params as par
 from rover_terrain_env.terrain.forces import marker_acceleration, soil_rhs
-from rover_terrain_env.terrain.grid import list_end
-from rover_terrain_env.terrain.records import R16
+from rover_terrain_env.terrain.grid import list_end, tighten_list
+from rover_terrain_env.terrain.records import R16, position
 from rover_terrain_env.terrain.records import kind as kind_of
 from rover_terrain_env.terrain.rheology import return_map
+from rover_terrain_env.terrain.runtime import small_loops_serial
 from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, V6, raise_to
 
 BODY_STATE_WIDTH = 19
@@ -43,6 +44,7 @@ def place_markers(
     local: V3, body: I1, m: ti.i32, state: BodyState, offset: ti.i32, x: V3, vel: V3, acc: V3
 ):
     """Rigid marker motion: x = p + R r, v = v_b + w x R r, a = a_b + al x R r + w x (w x R r)."""
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for k in range(m):
         b = body[k]
         arm = rotation(state, b) @ local[k]
@@ -59,6 +61,7 @@ def place_markers(
 @ti.kernel
 def refresh_markers(typ: B1, src: I1, n: ti.i32, stored_x: V3, wx: V3):
     """Copy the current marker positions into the working set (between rebuilds)."""
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for s in range(n):
         if typ[s] == BODY:
             wx[s] = stored_x[src[s]]
@@ -117,6 +120,7 @@ def rk2_stage(
     nbr: I1,
     moved: F1,
     reach: ti.f32,
+    tight2: ti.f32,
     x: V3,
     v: V3,
     sig: V6,
@@ -130,6 +134,13 @@ def rk2_stage(
     first: ti.i32,
     reset_density: ti.i32,
     dt_min: F1,
+    typ: B1,
+    src: I1,
+    xr: V3,
+    domain_lo: ti.math.vec3,
+    domain_hi: ti.math.vec3,
+    counts: I1,
+    check: ti.i32,
     prm: F1,
     kind: ti.template(),
     bilateral: ti.template(),
@@ -146,19 +157,28 @@ def rk2_stage(
     before the pass, so no particle sees another's update. Stage 1 (first = 1) saves y_n into
     y0, steps dt/2, records in ``moved[0]`` the largest soil displacement of the half step
     [m] (the stage-2 pair loops check it against the tightened lists; stage 1 runs with an
-    unlimited ``reach``) and restarts the step-size reduction ``dt_min``. Stage 2 steps the
+    unlimited ``reach``) and restarts the step-size reduction ``dt_min``; with ``tight2`` > 0
+    [m^2] it first tightens each particle's list to that radius
+    (:func:`~rover_terrain_env.terrain.grid.tighten_list`). Stage 2 steps the
     full dt from y_n with the midpoint derivatives and leaves on every body marker its
-    acceleration a_k in ``acc`` for the wrench.
+    acceleration a_k in ``acc`` for the wrench. With ``check`` = 1, stage 2 also runs the
+    divergence check on every soil particle it advanced (:func:`check_particle`; ``typ``,
+    ``src``, ``xr``, the domain box and ``counts`` serve it), which spares a separate pass.
     """
     if first == 1:
         moved[0] = 0.0
         dt_min[0] = 1.0e30
+        for k in ti.static(range(NUM_COUNTS)):  # the bits of 0.0 are 0
+            counts[k] = 0
+    limit = prm[par.SPEED_LIMIT]
     for i in range(n):
         ri = rec[i]
         t = kind_of(ri)
         begin = nbr_start[i]
         end = list_end(i, nbr_stop, nbr_end, moved, reach)
         if t == SOIL and act[i] == 1:
+            if tight2 > 0.0:
+                end = tighten_list(i, position(ri), rec, nbr, begin, nbr_stop[i], tight2, nbr_end)
             a, dsig, drho, shift, surface = soil_rhs(
                 ri, rec, nbr, begin, end, dt_min, prm,
                 kind, bilateral, shifting, free_surface, uniform, variable_dt,
@@ -167,6 +187,8 @@ def rk2_stage(
                 i, a, dsig, drho, shift, surface, dt, first, reset_density,
                 x, v, sig, rho, x0, v0, sig0, rho0, prm, moved,
             )  # fmt: skip
+            if check == 1 and first == 0:
+                check_particle(i, x, v, typ, src, xr, domain_lo, domain_hi, limit, counts)
         elif t == BODY and first == 0:
             acc[i] = marker_acceleration(ri, rec, nbr, begin, end, prm, kind, bilateral, uniform)
 
@@ -187,52 +209,53 @@ def is_finite(value: ti.f32) -> ti.i32:
     return ti.cast(exponent != 0x7F800000, ti.i32)
 
 
-@ti.kernel
-def check_state(
-    x: V3,
-    v: V3,
-    typ: B1,
-    act: B1,
-    src: I1,
-    xr: V3,
-    n: ti.i32,
+#: entries of the divergence counters (see :func:`check_particle`)
+NUM_COUNTS = 8
+
+
+@ti.func
+def check_particle(
+    i: ti.i32,
+    x: ti.template(),
+    v: ti.template(),
+    typ: ti.template(),
+    src: ti.template(),
+    xr: ti.template(),
     domain_lo: ti.math.vec3,
     domain_hi: ti.math.vec3,
-    prm: F1,
-    counts: I1,
+    limit: ti.f32,
+    counts: ti.template(),
 ):
-    """Count non-finite, too fast and escaped soil; escaped soil is frozen and marked.
+    """Count active soil particle i if non-finite, faster than ``limit`` [m/s] or out of the
+    domain box (then freeze it: type ESCAPED, velocity 0), and raise its speed and its
+    displacement since the last neighbour rebuild (``xr``) into the maxima.
 
-    counts (8 entries, one transfer to the host): [non-finite, too fast, escaped, a sample
-    index of each, max speed [m/s], max displacement of active soil since the last neighbour
-    rebuild [m]], the last two as float32 bit patterns (:func:`raise_bits_to`; body markers
-    follow their prescribed motion, the terrain bounds their displacement from the poses).
+    counts (:data:`NUM_COUNTS` entries, zeroed by stage 1, read by the host in place):
+    [non-finite, too fast, escaped, a storage index of each, max speed [m/s], max
+    displacement [m]], the last two as float32 bit patterns (:func:`raise_bits_to`; body
+    markers follow their prescribed motion, the terrain bounds their displacement from the
+    poses).
     """
-    limit = prm[par.SPEED_LIMIT]
-    for k in range(8):  # runs before the particle loop (separate task, same launch);
-        counts[k] = 0  # the bits of 0.0 are 0
-    for i in range(n):
-        if typ[i] == SOIL and act[i] == 1:
-            xi = x[i]
-            vi = v[i]
-            finite = 1
-            for d in ti.static(range(3)):
-                finite = finite & is_finite(xi[d]) & is_finite(vi[d])
-            if finite == 0:
-                ti.atomic_add(counts[0], 1)
-                counts[3] = src[i]
-            else:
-                speed = vi.norm()
-                raise_bits_to(counts, 6, speed)
-                raise_bits_to(counts, 7, (xi - xr[i]).norm())
-                if speed > limit:
-                    ti.atomic_add(counts[1], 1)
-                    counts[4] = src[i]
-                if not ((xi >= domain_lo).all() and (xi <= domain_hi).all()):
-                    ti.atomic_add(counts[2], 1)
-                    counts[5] = src[i]
-                    typ[i] = ti.cast(ESCAPED, ti.i8)
-                    v[i] = ti.math.vec3(0.0)
+    xi = x[i]
+    vi = v[i]
+    finite = 1
+    for d in ti.static(range(3)):
+        finite = finite & is_finite(xi[d]) & is_finite(vi[d])
+    if finite == 0:
+        ti.atomic_add(counts[0], 1)
+        counts[3] = src[i]
+    else:
+        speed = vi.norm()
+        raise_bits_to(counts, 6, speed)
+        raise_bits_to(counts, 7, (xi - xr[i]).norm())
+        if speed > limit:
+            ti.atomic_add(counts[1], 1)
+            counts[4] = src[i]
+        if not ((xi >= domain_lo).all() and (xi <= domain_hi).all()):
+            ti.atomic_add(counts[2], 1)
+            counts[5] = src[i]
+            typ[i] = ti.cast(ESCAPED, ti.i8)
+            v[i] = ti.math.vec3(0.0)
 
 
 @ti.kernel

@@ -1,8 +1,10 @@
 """Divergence detection after a step: non-finite state, runaway speed, soil out of the domain.
 
-:class:`DivergenceMonitor` runs :func:`~rover_terrain_env.terrain.integrate.check_state` on
-the working set and turns its counters into a message (what diverged, how many, one particle
-index) or None; the terrain adds the particle position and raises TerrainDivergenceError.
+Stage 2 of a checked step counts the offending soil particles as it advances them
+(:func:`~rover_terrain_env.terrain.integrate.check_particle`, into the monitor's
+``counts``); :class:`DivergenceMonitor` holds those counters and the domain box and turns the
+counts into a message (what diverged, how many, one particle index) or None; the terrain adds
+the particle position and raises TerrainDivergenceError.
 """
 
 from __future__ import annotations
@@ -10,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import taichi as ti
 
-from rover_terrain_env.terrain.integrate import check_state
-from rover_terrain_env.terrain.state import WorkingArrays
+from rover_terrain_env.terrain.host_arrays import host_array, read
+from rover_terrain_env.terrain.integrate import NUM_COUNTS
 
 
 class DivergenceMonitor:
@@ -31,21 +33,17 @@ class DivergenceMonitor:
         self.escaped = 0
         self.max_speed = 0.0  # largest active soil speed of the last check [m/s]
         self.max_displacement = 0.0  # largest soil displacement since the rebuild [m]
-        self._counts = ti.ndarray(dtype=ti.i32, shape=8)  # see check_state
-        self._lo, self._hi = (ti.math.vec3(*b.astype(np.float32)) for b in domain)
+        self.counts = host_array(ti.i32, (NUM_COUNTS,))  # filled by a checked stage 2
+        self.box = tuple(ti.math.vec3(*b.astype(np.float32)) for b in domain)  # float32 (lo, hi)
 
-    def check(self, work: WorkingArrays, n_work: int, prm: ti.Ndarray) -> tuple[str, int] | None:
-        """Run the check; return (what diverged, storage index of one such particle) or None.
+    def verdict(self) -> tuple[str, int] | None:
+        """Read the counts of the last checked step: (what diverged, storage index of one such
+        particle) or None.
 
         Also records the largest active soil speed [m/s] and displacement since the last
         neighbour rebuild [m].
         """
-        w = work
-        check_state(
-            w.x, w.v, w.typ, w.act, w.src, w.xr, n_work, self._lo, self._hi, prm,
-            self._counts,
-        )  # fmt: skip
-        counts = self._counts.to_numpy()
+        counts = read(self.counts).copy()
         extremes = counts[6:8].view(np.float32)
         self.max_speed = float(extremes[0])
         self.max_displacement = float(extremes[1])

@@ -9,6 +9,7 @@ import numpy as np
 import taichi as ti
 
 from rover_terrain_env.terrain import grid
+from rover_terrain_env.terrain.host_arrays import host_array, write
 from rover_terrain_env.terrain.scan import Scanner
 from rover_terrain_env.terrain.state import GROWTH, StorageArrays, WorkingArrays
 
@@ -38,31 +39,25 @@ class NeighborSearch:
         hi[2] += GRID_TOP_PAD
         dims = np.maximum(np.ceil((hi - lo) / self.cell).astype(np.int64), 1)
         dims[0] = -(-dims[0] // grid.TILE) * grid.TILE  # whole x-tiles (grid.cell_index)
-        self.lo = ti.math.vec3(*lo.astype(np.float32))
-        self.dims = ti.math.ivec3(*(int(d) for d in dims))
+        self.lo = lo.astype(np.float32)  # the full grid: corner [m] and cells per axis
+        self.dims = dims
         self.num_cells = int(np.prod(dims))
         self.counts = ti.ndarray(dtype=ti.i32, shape=self.num_cells + 2)
         self.overflow = ti.ndarray(dtype=ti.i32, shape=1)
         self.sized = False  # lists built once: later rebuilds reserve room from their lengths
         self.default_room = default_room(self.radius / spacing)
         self.scanner = Scanner()
-        self.box_lo = ti.ndarray(dtype=ti.math.vec3, shape=1)
-        self.box_hi = ti.ndarray(dtype=ti.math.vec3, shape=1)
-        self.lo_host = lo
-        self.hi_host = lo + dims * self.cell
+        self.box_lo = host_array(ti.math.vec3, (1,))
+        self.box_hi = host_array(ti.math.vec3, (1,))
 
     def _set_boxes(self, boxes: np.ndarray) -> int:
         count = len(boxes)
-        if count > self.box_lo.shape[0]:
-            self.box_lo = ti.ndarray(dtype=ti.math.vec3, shape=count)
-            self.box_hi = ti.ndarray(dtype=ti.math.vec3, shape=count)
+        if count > len(self.box_lo):
+            self.box_lo = host_array(ti.math.vec3, (count,))
+            self.box_hi = host_array(ti.math.vec3, (count,))
         if count:
-            padded_lo = np.zeros((self.box_lo.shape[0], 3), np.float32)
-            padded_hi = np.zeros_like(padded_lo)
-            padded_lo[:count] = boxes[:, 0]
-            padded_hi[:count] = boxes[:, 1]
-            self.box_lo.from_numpy(padded_lo)
-            self.box_hi.from_numpy(padded_hi)
+            write(self.box_lo, boxes[:, 0].astype(np.float32))
+            write(self.box_hi, boxes[:, 1].astype(np.float32))
         return count
 
     def rebuild(
@@ -86,6 +81,9 @@ class NeighborSearch:
         """
         nbox = self._set_boxes(boxes) if boxes is not None else 0
         reach_lo, reach_hi = _reach_of(boxes, margin)
+        lo, dims = self._grid_over(reach_lo, reach_hi) if nbox else (self.lo, self.dims)
+        num_cells = int(np.prod(dims))
+        lo, dims = ti.math.vec3(*lo), ti.math.ivec3(*(int(d) for d in dims))
         grid.flag_and_count(
             store.x,
             store.v,
@@ -94,25 +92,25 @@ class NeighborSearch:
             store.key,
             store.rank,
             store.n,
-            self.lo,
+            lo,
             self.cell,
-            self.dims,
+            dims,
             self.box_lo,
             self.box_hi,
             nbox,
             0 if boxes is None else 1,
             margin,
             min(margin, self.radius),
-            reach_lo,
-            reach_hi,
+            ti.math.vec3(*reach_lo),
+            ti.math.vec3(*reach_hi),
             self.counts,
         )
-        self.scanner.exclusive(self.counts, self.num_cells + 2)
-        n_work = int(self.counts[self.num_cells])
+        self.scanner.exclusive(self.counts, num_cells + 2)
+        n_work = int(self.counts[num_cells])
         if n_work > work.capacity:
             work = WorkingArrays(int(n_work * GROWTH) + 1, work.pair_capacity)
-        grid.scatter_slots(store.key, store.rank, store.n, self.counts, self.num_cells, work.src)
-        grid.sort_cells(work.src, self.counts, self.num_cells)
+        grid.scatter_slots(store.key, store.rank, store.n, self.counts, num_cells, work.src)
+        grid.sort_cells(work.src, self.counts, num_cells)
         grid.gather(
             work.src,
             n_work,
@@ -132,7 +130,7 @@ class NeighborSearch:
             work.rec,
         )
         radius2 = self.radius**2
-        args = (self.lo, self.cell, self.dims, self.counts, radius2, work.nbr_start)
+        args = (lo, self.cell, dims, self.counts, radius2, work.nbr_start)
 
         def fill() -> int:  # scan the room, grow the list array (a new one!) and fill it
             work.grow_pairs(self.scanner.exclusive(work.nbr_start, n_work + 1))
@@ -157,20 +155,40 @@ class NeighborSearch:
         )
         return work, n_work
 
+    def _grid_over(
+        self, reach_lo: np.ndarray, reach_hi: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Corner [m] and cells per axis of the part of the full grid that covers the box
+        [reach_lo, reach_hi] [m] (one cell of padding, x rounded up to whole tiles).
+
+        Every extended-active particle lies in that box, so a rebuild counts, scans and sorts
+        only those cells (a few tenths of the 5 m rover patch's grid); a particle outside it
+        (a body marker far from its box) is clamped into a border cell, which keeps the
+        search exact.
+        """
+        first = np.floor((reach_lo - self.lo) / self.cell).astype(np.int64) - 1
+        last = np.floor((reach_hi - self.lo) / self.cell).astype(np.int64) + 1
+        first = np.clip(first, 0, self.dims - 1)
+        last = np.clip(last, first, self.dims - 1)
+        dims = last - first + 1
+        dims[0] = -(-dims[0] // grid.TILE) * grid.TILE  # whole x-tiles (grid.cell_index)
+        lo = self.lo + first.astype(np.float32) * np.float32(self.cell)
+        return lo.astype(np.float32), dims
+
     def nbytes(self) -> int:
         """Bytes of the grid scratch."""
         return 4 * (self.num_cells + 3)
 
 
-def _reach_of(boxes: np.ndarray | None, margin: float) -> tuple[ti.math.vec3, ti.math.vec3]:
-    """Corners of one box around all ``b x 2 x 3`` active boxes inflated by ``margin`` [m]
-    (an empty box without boxes), padded by ``_REACH_PAD`` so that float32 rounding of the
-    per-box tests never puts a particle outside it."""
+def _reach_of(boxes: np.ndarray | None, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Corners (float32) of one box around all ``b x 2 x 3`` active boxes inflated by
+    ``margin`` [m] (an empty box without boxes), padded by ``_REACH_PAD`` so that float32
+    rounding of the per-box tests never puts a particle outside it."""
     if boxes is None or not len(boxes):
-        return ti.math.vec3(0.0), ti.math.vec3(-1.0)
+        return np.zeros(3, np.float32), np.full(3, -1.0, np.float32)
     lo = boxes[:, 0].min(axis=0) - margin - _REACH_PAD
     hi = boxes[:, 1].max(axis=0) + margin + _REACH_PAD
-    return ti.math.vec3(*lo.astype(np.float32)), ti.math.vec3(*hi.astype(np.float32))
+    return lo.astype(np.float32), hi.astype(np.float32)
 
 
 def default_room(radius_over_spacing: float) -> int:

@@ -2,14 +2,31 @@
 
 Taichi's own parallel scan exists only on CUDA/Vulkan. This one works in three passes: each
 block of ``BLOCK`` entries is scanned serially by one thread (blocks in parallel), the block
-totals are scanned serially, and the block offsets are added in parallel.
+totals are scanned serially, and the block offsets are added in parallel. On the CPU a short
+array (up to ``SERIAL_MAX`` entries) is scanned in one serial pass instead: each parallel pass
+costs about 0.1 ms of thread-pool dispatch there (see
+:func:`~rover_terrain_env.terrain.runtime.small_loops_serial`), ten times a serial pass over
+the ~20 000 list lengths of a rover rebuild.
 """
 
 import taichi as ti
 
+from rover_terrain_env.terrain.runtime import small_loops_serial
 from rover_terrain_env.terrain.state import I1
 
 BLOCK = 2048  # entries per serial block [-]; large enough that the serial middle pass is short
+SERIAL_MAX = 1 << 17  # longest array scanned in one serial pass on the CPU [-]
+
+
+@ti.kernel
+def _scan_serial(a: I1, n: ti.i32) -> ti.i32:
+    total = 0
+    ti.loop_config(serialize=True)
+    for k in range(n):
+        value = a[k]
+        a[k] = total
+        total += value
+    return total
 
 
 @ti.kernel
@@ -48,6 +65,8 @@ class Scanner:
 
     def exclusive(self, a: ti.Ndarray, n: int) -> int:
         """Replace ``a[:n]`` by its exclusive prefix sum in place and return the total."""
+        if n <= SERIAL_MAX and small_loops_serial():
+            return int(_scan_serial(a, n))
         blocks = (n + BLOCK - 1) // BLOCK
         if blocks > self._sums.shape[0]:
             self._sums = ti.ndarray(dtype=ti.i32, shape=blocks)

@@ -35,7 +35,8 @@ from rover_terrain_env.terrain import builders, output, passes
 from rover_terrain_env.terrain import params as par
 from rover_terrain_env.terrain.errors import TerrainDivergenceError
 from rover_terrain_env.terrain.forces import FREE_SURFACE_CODES, SHIFT_CODES
-from rover_terrain_env.terrain.grid import scatter_back, tighten_lists
+from rover_terrain_env.terrain.grid import scatter_back
+from rover_terrain_env.terrain.host_arrays import host_array, read, write
 from rover_terrain_env.terrain.integrate import (
     BODY_STATE_WIDTH,
     damp_velocities,
@@ -153,9 +154,9 @@ class CRMTerrain:
         self._active_delay = 0.0
         self._everything_active = False
         self._last_boxes_on: bool | None = None
-        self._body_dev = ti.ndarray(dtype=ti.f32, shape=(1, BODY_STATE_WIDTH))
+        self._body_dev = host_array(ti.f32, (1, BODY_STATE_WIDTH))
         self._wrench = WrenchReducer([])
-        self._dt_min = ti.ndarray(dtype=ti.f32, shape=1)
+        self._dt_min = host_array(ti.f32, (1,))
         self._moved = ti.ndarray(dtype=ti.f32, shape=1)  # stage-1 soil displacement [m]
 
     # ------------------------------------------------------------------ building
@@ -287,7 +288,7 @@ class CRMTerrain:
         capacity = n_total if self._work is None else max(self._work.capacity, n_total)
         self._work = WorkingArrays(capacity, initial_pair_capacity(capacity))
         nb = max(len(marker_list), 1)
-        self._body_dev = ti.ndarray(dtype=ti.f32, shape=(nb, BODY_STATE_WIDTH))
+        self._body_dev = host_array(ti.f32, (nb, BODY_STATE_WIDTH))
         self._wrench = WrenchReducer([len(local) for local in marker_list])
         self._dirty = False
         self._working_valid = False
@@ -357,16 +358,14 @@ class CRMTerrain:
                 self._wrench_cache = (zeros, zeros.copy())
             else:
                 n = len(self._body_markers)
-                wrench = self._wrench.wrench.to_numpy()[:n].astype(np.float64)
+                wrench = read(self._wrench.wrench)[:n].astype(np.float64)
                 self._wrench_cache = (wrench[:, 0], wrench[:, 1])
         force, torque = self._wrench_cache
         return force[b].copy(), torque[b].copy()
 
     def _upload_bodies(self) -> None:
         if self._bodies_dirty and self._markers.m:
-            padded = np.zeros(self._body_dev.shape, np.float32)
-            padded[: len(self._body_host)] = self._body_host
-            self._body_dev.from_numpy(padded)
+            write(self._body_dev, self._body_host)
             store = self._store
             place_markers(
                 self._markers.local,
@@ -427,23 +426,21 @@ class CRMTerrain:
         boxes_on = self._boxes() is not None
         return boxes_on != self._last_boxes_on or not self._pairs_within_skin()
 
-    def _tighten(self) -> float:
-        """Put the pairs that may come within 2h during this step first in each list.
+    def _tightening(self) -> tuple[float, float]:
+        """Radius of the list fronts for this step: stage 1 puts the pairs that may come
+        within 2h during the step first in each list (see ``grid.tighten_list``).
 
         The front holds the pairs closer than 2h + delta now, delta = 2 dt v_max + 0.02 h
-        (v_max: fastest active soil at the end of the last step). The stage-1 pass sees the
-        current positions, so the front is exact for it; markers and walls keep their
-        positions during the step, so the stage-2 pass may use the front while the soil
-        has moved at most delta / 2 in the first half step (checked on the device, else the
-        whole lists are used). Returns that limit [m] (unlimited without a skin).
+        (v_max: fastest active soil at the end of the last step). Stage 1 sees the current
+        positions, so the front is exact for it; markers and walls keep their positions
+        during the step, so stage 2 may use the front while the soil has moved at most
+        delta / 2 in the first half step (checked on the device, else the whole lists are
+        used). Returns ((2h + delta)^2 [m^2], delta / 2 [m]); (0, unlimited) without a skin.
         """
         if self.settings.skin <= 0.0:
-            return _UNLIMITED
+            return 0.0, _UNLIMITED
         delta = 2.0 * self.dt * self._monitor.max_speed + _TIGHT_FLOOR * self.h
-        w = self._work
-        radius2 = (SUPPORT_OVER_H * self.h + delta) ** 2
-        tighten_lists(w.x, self._n_work, w.nbr_start, w.nbr_stop, w.nbr, w.nbr_end, radius2)
-        return 0.5 * delta
+        return (SUPPORT_OVER_H * self.h + delta) ** 2, 0.5 * delta
 
     def _pairs_within_skin(self) -> bool:
         """Whether the lists still hold every pair closer than 2h.
@@ -482,33 +479,35 @@ class CRMTerrain:
         """
         self._ensure_built()
         self._upload_bodies()
-        reach = _UNLIMITED  # lists as built: valid for the whole step
+        tight2, reach = 0.0, _UNLIMITED  # lists as built: valid for the whole step
         if self._needs_rebuild():
             self._rebuild()
         else:
             w = self._work
             if self._markers.m:
                 refresh_markers(w.typ, w.src, self._n_work, self._store.x, w.x)
-            reach = self._tighten()
+            tight2, reach = self._tightening()
         dt = self.dt
         w, n, reset = self._work, self._n_work, self.settings.density_reset
-        pass_args = (self._markers, self._marker_offset, self._prm, self._body_dev)
-        codes, moved, dt_min = self._codes, self._moved, self._dt_min
-        passes.stage(w, n, *pass_args, None, dt_min, codes, moved, _UNLIMITED, 0.5 * dt, reset)
-        passes.stage(w, n, *pass_args, self._wrench, dt_min, codes, moved, reach, dt, reset)
+        fixed = (self._markers, self._marker_offset, self._prm, self._body_dev, self._dt_min)
+        fixed += (self._codes, self._moved, self._monitor)
+        # reused lists need the soil displacement after every step
+        check = self.settings.skin > 0.0 or (self._steps + 1) % self.settings.check_interval == 0
+        passes.stage(w, n, *fixed, None, _UNLIMITED, tight2, 0.5 * dt, reset, False)
+        passes.stage(w, n, *fixed, self._wrench, reach, 0.0, dt, reset, check)
         self._storage_stale = True
         self._wrench_cache = None
         self.time += dt
         self._steps += 1
         self._since_rebuild += 1
-        if self.settings.skin > 0.0 or self._steps % self.settings.check_interval == 0:
-            self._check()  # reused lists need the soil displacement after every step
+        if check:
+            self._check()
         if self.settings.variable_time_step:
-            candidate = float(self._dt_min.to_numpy()[0]) * self.settings.variable_cfl
+            candidate = float(read(self._dt_min)[0]) * self.settings.variable_cfl
             self.dt = min(self._fixed_dt, max(_MIN_VARIABLE_DT, candidate))
 
     def _check(self) -> None:
-        found = self._monitor.check(self._work, self._n_work, self._prm)
+        found = self._monitor.verdict()
         if found is not None:
             self._diverged(*found)
 

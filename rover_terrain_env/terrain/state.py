@@ -95,7 +95,7 @@ class WorkingArrays:
     position at the last neighbour rebuild [m]; list i is ``nbr[nbr_start[i]:nbr_stop[i]]``
     (``nbr_start`` has ``capacity + 1`` entries; room may be left up to ``nbr_start[i + 1]``);
     nbr_end the end of the part of each list the pair loops use (the pairs within the step
-    radius come first, see ``grid.tighten_lists``).
+    radius come first, see ``grid.tighten_list``).
     """
 
     def __init__(self, capacity: int, pair_capacity: int) -> None:

@@ -18,6 +18,8 @@ import numpy as np
 import taichi as ti
 
 from rover_terrain_env.terrain import params as par
+from rover_terrain_env.terrain.host_arrays import host_array
+from rover_terrain_env.terrain.runtime import small_loops_serial
 from rover_terrain_env.terrain.state import B1, BODY, F1, I1, V3
 
 CHUNK = 128  # markers per serial partial sum [-]
@@ -26,6 +28,7 @@ CHUNK = 128  # markers per serial partial sum [-]
 @ti.kernel
 def index_markers(typ: B1, src: I1, n: ti.i32, marker_offset: ti.i32, slot: I1):
     """slot[k] = working index of marker k (every marker is in the working set)."""
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for s in range(n):
         if typ[s] == BODY:
             slot[src[s] - marker_offset] = s
@@ -48,6 +51,7 @@ def reduce_wrench(
 ):
     """Chunk partial sums, then per-body sums of the chunks (two tasks, run in order)."""
     m = prm[par.MASS]
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for c in range(num_chunks):
         b = chunk_body[c]
         origin = ti.math.vec3(body_state[b, 0], body_state[b, 1], body_state[b, 2])
@@ -60,6 +64,7 @@ def reduce_wrench(
             t_sum += (x[s] - origin).cross(f)
         part_force[c] = f_sum
         part_torque[c] = t_sum
+    ti.loop_config(serialize=ti.static(small_loops_serial()))
     for b in range(wrench.shape[0]):
         f_sum = ti.math.vec3(0.0)
         t_sum = ti.math.vec3(0.0)
@@ -106,7 +111,7 @@ class WrenchReducer:
         nb = max(len(counts), 1)
         # nb x 2: force [N] and torque about the body origin [N m], world frame (one array,
         # so the host reads both with one transfer)
-        self.wrench = ti.ndarray(dtype=ti.math.vec3, shape=(nb, 2))
+        self.wrench = host_array(ti.math.vec3, (nb, 2))
 
     def reindex(self, typ: ti.Ndarray, src: ti.Ndarray, n_work: int, marker_offset: int) -> None:
         """Record where each marker sits in the working set (after every rebuild)."""
@@ -124,4 +129,4 @@ class WrenchReducer:
 
     def nbytes(self) -> int:
         """Bytes of the reduction arrays."""
-        return 4 * self.slot.shape[0] + 24 * (self.part_force.shape[0] + self.wrench.shape[0])
+        return 4 * self.slot.shape[0] + 24 * (self.part_force.shape[0] + len(self.wrench))
