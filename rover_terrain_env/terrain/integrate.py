@@ -5,6 +5,9 @@ Body state rows (``nb x 19`` float32, world frame): position [m] 0:3, quaternion
 13:16, angular acceleration [rad/s^2] 16:19.
 """
 
+import functools
+from collections.abc import Callable
+
 import taichi as ti
 
 from rover_terrain_env.terrain import params as par
@@ -109,88 +112,98 @@ def advance_soil(
         rho[i] = rho0[i] + dt * drho
 
 
-@ti.kernel
-def rk2_stage(
-    rec: R16,
-    act: B1,
-    n: ti.i32,
-    nbr_start: I1,
-    nbr_stop: I1,
-    nbr_end: I1,
-    nbr: I1,
-    moved: F1,
-    reach: ti.f32,
-    tight2: ti.f32,
-    x: V3,
-    v: V3,
-    sig: V6,
-    rho: F1,
-    x0: V3,
-    v0: V3,
-    sig0: V6,
-    rho0: F1,
-    acc: V3,
-    dt: ti.f32,
-    first: ti.i32,
-    reset_density: ti.i32,
-    dt_min: F1,
-    typ: B1,
-    src: I1,
-    xr: V3,
-    domain_lo: ti.math.vec3,
-    domain_hi: ti.math.vec3,
-    counts: I1,
-    check: ti.i32,
-    prm: F1,
-    kind: ti.template(),
-    bilateral: ti.template(),
-    shifting: ti.template(),
-    free_surface: ti.template(),
-    uniform: ti.template(),
-    variable_dt: ti.template(),
-):
-    """One explicit RK2 sub-step of the working set from the saved state y0: y = y0 + dt f.
+@functools.cache
+def rk2_stage(first: int, codes: tuple) -> Callable[..., None]:
+    """The kernel of one explicit RK2 sub-step of the working set from the saved state y0,
+    y = y0 + dt f, compiled for stage ``first`` (1: stage 1, 0: stage 2) and the switches
+    ``codes`` = (kernel, bilateral, shifting, free surface, uniform, variable step); uniform
+    density is the density reset, so it also keeps every density at rho0. The switches are
+    constants of the kernel rather than template arguments so that a compute graph
+    (:mod:`rover_terrain_env.terrain.passes`) can launch it.
 
     Every active soil particle evaluates its derivatives f from the pair records
     (:func:`~rover_terrain_env.terrain.forces.soil_rhs`) and advances at once
     (:func:`advance_soil`): all neighbour state is read from the records, a copy packed
-    before the pass, so no particle sees another's update. Stage 1 (first = 1) saves y_n into
-    y0, steps dt/2, records in ``moved[0]`` the largest soil displacement of the half step
-    [m] (the stage-2 pair loops check it against the tightened lists; stage 1 runs with an
-    unlimited ``reach``) and restarts the step-size reduction ``dt_min``; with ``tight2`` > 0
-    [m^2] it first tightens each particle's list to that radius
-    (:func:`~rover_terrain_env.terrain.grid.tighten_list`). Stage 2 steps the
-    full dt from y_n with the midpoint derivatives and leaves on every body marker its
-    acceleration a_k in ``acc`` for the wrench. With ``check`` = 1, stage 2 also runs the
-    divergence check on every soil particle it advanced (:func:`check_particle`; ``typ``,
-    ``src``, ``xr``, the domain box and ``counts`` serve it), which spares a separate pass.
+    before the pass, so no particle sees another's update. Stage 1 saves y_n into y0, steps
+    dt/2, records in ``moved[0]`` the largest soil displacement of the half step [m] (the
+    stage-2 pair loops check it against the tightened lists; stage 1 runs with an unlimited
+    ``reach``), restarts the step-size reduction ``dt_min`` and the divergence ``counts``;
+    with ``tight2`` > 0 [m^2] it first tightens each particle's list to that radius
+    (:func:`~rover_terrain_env.terrain.grid.tighten_list`). Stage 2 steps the full dt from
+    y_n with the midpoint derivatives and leaves on every body marker its acceleration a_k in
+    ``acc`` for the wrench. With ``check`` = 1, stage 2 also runs the divergence check on
+    every soil particle it advanced (:func:`check_particle`; ``typ``, ``src``, ``xr`` and
+    ``counts`` serve it), which spares a separate pass.
     """
-    if first == 1:
-        moved[0] = 0.0
-        dt_min[0] = 1.0e30
-        for k in ti.static(range(NUM_COUNTS)):  # the bits of 0.0 are 0
-            counts[k] = 0
-    limit = prm[par.SPEED_LIMIT]
-    for i in range(n):
-        ri = rec[i]
-        t = kind_of(ri)
-        begin = nbr_start[i]
-        end = list_end(i, nbr_stop, nbr_end, moved, reach)
-        if t == SOIL and act[i] == 1:
-            if tight2 > 0.0:
-                end = tighten_list(i, position(ri), rec, nbr, begin, nbr_stop[i], tight2, nbr_end)
-            a, dsig, drho, shift, surface = soil_rhs(
-                ri, rec, nbr, begin, end, dt_min, prm,
-                kind, bilateral, shifting, free_surface, uniform, variable_dt,
-            )  # fmt: skip
-            advance_soil(
-                i, a, dsig, drho, shift, surface, dt, first, reset_density,
-                x, v, sig, rho, x0, v0, sig0, rho0, prm, moved,
-            )  # fmt: skip
-            if check == 1 and first == 0:
-                check_particle(i, x, v, typ, src, xr, domain_lo, domain_hi, limit, counts)
-        elif t == BODY and first == 0:
-            acc[i] = marker_acceleration(ri, rec, nbr, begin, end, prm, kind, bilateral, uniform)
+    kind, bilateral, shifting, free_surface, uniform, variable_dt = codes
+    reset_density = 1 if uniform else 0
+
+    @ti.kernel
+    def stage_kernel(
+        rec: R16,
+        act: B1,
+        n: ti.i32,
+        nbr_start: I1,
+        nbr_stop: I1,
+        nbr_end: I1,
+        nbr: I1,
+        moved: F1,
+        reach: ti.f32,
+        tight2: ti.f32,
+        x: V3,
+        v: V3,
+        sig: V6,
+        rho: F1,
+        x0: V3,
+        v0: V3,
+        sig0: V6,
+        rho0: F1,
+        acc: V3,
+        dt: ti.f32,
+        dt_min: F1,
+        typ: B1,
+        src: I1,
+        xr: V3,
+        counts: I1,
+        check: ti.i32,
+        prm: F1,
+    ):
+        if ti.static(first == 1):
+            moved[0] = 0.0
+            dt_min[0] = 1.0e30
+            for k in ti.static(range(NUM_COUNTS)):  # the bits of 0.0 are 0
+                counts[k] = 0
+        limit = prm[par.SPEED_LIMIT]
+        lo = ti.math.vec3(prm[par.DOMAIN_LO], prm[par.DOMAIN_LO + 1], prm[par.DOMAIN_LO + 2])
+        hi = ti.math.vec3(prm[par.DOMAIN_HI], prm[par.DOMAIN_HI + 1], prm[par.DOMAIN_HI + 2])
+        for i in range(n):
+            ri = rec[i]
+            t = kind_of(ri)
+            begin = nbr_start[i]
+            end = list_end(i, nbr_stop, nbr_end, moved, reach)
+            if t == SOIL and act[i] == 1:
+                if tight2 > 0.0:
+                    end = tighten_list(
+                        i, position(ri), rec, nbr, begin, nbr_stop[i], tight2, nbr_end
+                    )
+                a, dsig, drho, shift, surface = soil_rhs(
+                    ri, rec, nbr, begin, end, dt_min, prm,
+                    kind, bilateral, shifting, free_surface, uniform, variable_dt,
+                )  # fmt: skip
+                advance_soil(
+                    i, a, dsig, drho, shift, surface, dt, first, reset_density,
+                    x, v, sig, rho, x0, v0, sig0, rho0, prm, moved,
+                )  # fmt: skip
+                if ti.static(first == 0):  # noqa: SIM102 (compile-time branch)
+                    if check == 1:
+                        check_particle(i, x, v, typ, src, xr, lo, hi, limit, counts)
+            elif ti.static(first == 0):  # noqa: SIM102 (compile-time branch)
+                if t == BODY:
+                    acc[i] = marker_acceleration(
+                        ri, rec, nbr, begin, end, prm, kind, bilateral, uniform
+                    )
+
+    return stage_kernel
 
 
 @ti.func
@@ -211,6 +224,15 @@ def is_finite(value: ti.f32) -> ti.i32:
 
 #: entries of the divergence counters (see :func:`check_particle`)
 NUM_COUNTS = 8
+
+
+@ti.kernel
+def copy_counts(counts: I1, out: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+    """out[:] = counts[:] (:data:`NUM_COUNTS` entries; ``out`` a numpy array) in one serial
+    task, cheaper than the parallel copy of ``to_numpy``."""
+    ti.loop_config(serialize=True)
+    for k in range(NUM_COUNTS):
+        out[k] = counts[k]
 
 
 @ti.func

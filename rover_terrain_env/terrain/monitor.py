@@ -12,8 +12,7 @@ from __future__ import annotations
 import numpy as np
 import taichi as ti
 
-from rover_terrain_env.terrain.host_arrays import host_array, read
-from rover_terrain_env.terrain.integrate import NUM_COUNTS
+from rover_terrain_env.terrain.integrate import NUM_COUNTS, copy_counts
 
 
 class DivergenceMonitor:
@@ -33,8 +32,8 @@ class DivergenceMonitor:
         self.escaped = 0
         self.max_speed = 0.0  # largest active soil speed of the last check [m/s]
         self.max_displacement = 0.0  # largest soil displacement since the rebuild [m]
-        self.counts = host_array(ti.i32, (NUM_COUNTS,))  # filled by a checked stage 2
-        self.box = tuple(ti.math.vec3(*b.astype(np.float32)) for b in domain)  # float32 (lo, hi)
+        self.counts = ti.ndarray(dtype=ti.i32, shape=NUM_COUNTS)  # filled by a checked stage 2
+        self._host = np.zeros(NUM_COUNTS, np.int32)
 
     def verdict(self) -> tuple[str, int] | None:
         """Read the counts of the last checked step: (what diverged, storage index of one such
@@ -43,7 +42,8 @@ class DivergenceMonitor:
         Also records the largest active soil speed [m/s] and displacement since the last
         neighbour rebuild [m].
         """
-        counts = read(self.counts).copy()
+        copy_counts(self.counts, self._host)
+        counts = self._host.copy()
         extremes = counts[6:8].view(np.float32)
         self.max_speed = float(extremes[0])
         self.max_displacement = float(extremes[1])

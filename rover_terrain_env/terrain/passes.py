@@ -1,74 +1,129 @@
-"""One RK2 stage on the working set, as the solver runs it twice per step.
+"""Both RK2 stages of a step, launched as one Taichi compute graph.
 
 A stage packs the pair records, extrapolates velocity and stress onto the BCE markers (Adami),
 then evaluates the SPH right-hand side of every active soil particle and advances it from the
 saved start-of-step state in the same pass
-(:func:`rover_terrain_env.terrain.integrate.rk2_stage`); stage 2 can check the new state for
-divergence in that pass and reduces the marker forces to one wrench per body.
+(:func:`rover_terrain_env.terrain.integrate.rk2_stage`). Stage 1 steps dt/2 from y_n (and
+tightens the lists between rebuilds); stage 2 steps dt with the midpoint derivatives, can
+check the new state for divergence in that pass and leaves the marker accelerations for the
+wrench.
+
+The six kernels run as one compute graph (``ti.graph``): one launch from Python, whose
+arguments are set in C++. Launched one by one, Taichi's Python launch path spent about 1 ms per
+step on their ~120 arguments on the 2-core CPU, more than the work of the smaller kernels. The
+graph is compiled once per set of compile-time switches; the arrays are bound at every run.
 """
 
 from __future__ import annotations
 
+import functools
+
 import taichi as ti
 
 from rover_terrain_env.terrain.bce import extrapolate_bce
-from rover_terrain_env.terrain.host_arrays import HostArray
 from rover_terrain_env.terrain.integrate import rk2_stage
-from rover_terrain_env.terrain.monitor import DivergenceMonitor
-from rover_terrain_env.terrain.records import pack_records
-from rover_terrain_env.terrain.state import MarkerArrays, WorkingArrays
-from rover_terrain_env.terrain.wrench import WrenchReducer
+from rover_terrain_env.terrain.records import RECORD, pack_records
+from rover_terrain_env.terrain.state import MarkerArrays, WorkingArrays, vec6
+
+_ARRAY_TYPES = {
+    "rec": RECORD, "typ": ti.i8, "act": ti.i8, "src": ti.i32,
+    "nbr_start": ti.i32, "nbr_stop": ti.i32, "nbr_end": ti.i32, "nbr": ti.i32,
+    "x": ti.math.vec3, "v": ti.math.vec3, "sig": vec6, "rho": ti.f32,
+    "x0": ti.math.vec3, "v0": ti.math.vec3, "sig0": vec6, "rho0": ti.f32,
+    "acc": ti.math.vec3, "xr": ti.math.vec3, "marker_vel": ti.math.vec3,
+    "marker_acc": ti.math.vec3, "prm": ti.f32, "dt_min": ti.f32, "moved": ti.f32,
+    "counts": ti.i32,
+}  # fmt: skip
+_WORKING = (
+    "rec", "typ", "act", "src", "nbr_start", "nbr_stop", "nbr_end", "nbr",
+    "x", "v", "sig", "rho", "x0", "v0", "sig0", "rho0", "acc", "xr",
+)  # fmt: skip
+_SCALAR_TYPES = {"n": ti.i32, "marker_offset": ti.i32}
+_STAGE_SCALARS = {"reach": ti.f32, "tight2": ti.f32, "dt": ti.f32, "check": ti.i32}
 
 
-def stage(
-    work: WorkingArrays,
-    n_work: int,
-    markers: MarkerArrays,
-    marker_offset: int,
-    prm: ti.Ndarray,
-    body_state: HostArray,
-    dt_min: ti.Ndarray,
-    codes: tuple,
-    moved: ti.Ndarray,
-    monitor: DivergenceMonitor,
-    wrench: WrenchReducer | None,
-    reach: float,
-    tight2: float,
-    dt: float,
-    reset_density: bool,
-    check: bool,
-) -> None:
-    """One RK2 stage of ``n_work`` working particles: records, BCE, derivatives and update.
+@functools.cache
+def step_graph(codes: tuple) -> StepGraph:
+    """The step graph of the switches ``codes``, compiled once per process and shared by
+    every terrain that uses them (bind before each run)."""
+    return StepGraph(codes)
 
-    Args:
-        work, n_work: working arrays and how many entries are in use.
-        markers, marker_offset: body-marker arrays and the storage index of the first marker.
-        prm: packed parameters; body_state: ``nb x 19`` body rows.
-        dt_min: 1-entry reduction of the variable-step candidate (restarted by stage 1).
-        codes: compile-time switches (kernel, bilateral, shifting, free surface, uniform,
-            variable step).
-        moved, reach: the pair loops use the tightened lists while ``moved[0]`` (soil
-            displacement since the tightening [m], written by stage 1) is at most ``reach``
-            [m], else whole lists; tight2: stage 1 between rebuilds first tightens every list
-            to this squared radius [m^2] (0: lists as they are).
-        monitor: the divergence counters (restarted by stage 1).
-        wrench: None for stage 1 (half step from y_n, saving y_n); for stage 2 (full step with
-            the midpoint derivatives) the per-body reduction of the marker forces to fill.
-        dt: the step of this stage [s]; reset_density: keep every density at rho0.
-        check: stage 2 fills the monitor's counters from the state it produced.
-    """
-    w = work
-    first = 1 if wrench is None else 0
-    pack_records(w.x, w.v, w.sig, w.rho, w.typ, w.act, n_work, w.rec)
-    extrapolate_bce(
-        w.rec, w.typ, w.src, n_work, w.nbr_start, w.nbr_stop, w.nbr_end, w.nbr, moved, reach,
-        tight2, markers.vel, markers.acc, marker_offset, prm, codes[0],
-    )  # fmt: skip
-    rk2_stage(
-        w.rec, w.act, n_work, w.nbr_start, w.nbr_stop, w.nbr_end, w.nbr, moved, reach, tight2,
-        w.x, w.v, w.sig, w.rho, w.x0, w.v0, w.sig0, w.rho0, w.acc,
-        dt, first, 1 if reset_density else 0, dt_min, w.typ, w.src, w.xr, *monitor.box,
-        monitor.counts, 1 if check else 0, prm, *codes,
-    )  # fmt: skip
-    if wrench is not None:
-        wrench.reduce(w.x, w.acc, body_state, prm)
+
+class StepGraph:
+    """The compute graph of one RK2 step for the switches ``codes`` (kernel, bilateral,
+    shifting, free surface, uniform, variable step)."""
+
+    def __init__(self, codes: tuple) -> None:
+        a = {name: _array(name, dtype) for name, dtype in _ARRAY_TYPES.items()}
+        a |= {name: _scalar(name, dtype) for name, dtype in _SCALAR_TYPES.items()}
+        builder = ti.graph.GraphBuilder()
+        for first in (1, 0):
+            s = {name: _scalar(f"{name}_{2 - first}", t) for name, t in _STAGE_SCALARS.items()}
+            builder.dispatch(
+                pack_records, a["x"], a["v"], a["sig"], a["rho"], a["typ"], a["act"], a["n"],
+                a["rec"],
+            )  # fmt: skip
+            builder.dispatch(
+                extrapolate_bce(codes[0]), a["rec"], a["typ"], a["src"], a["n"],
+                a["nbr_start"], a["nbr_stop"], a["nbr_end"], a["nbr"], a["moved"], s["reach"],
+                s["tight2"], a["marker_vel"], a["marker_acc"], a["marker_offset"], a["prm"],
+            )  # fmt: skip
+            builder.dispatch(
+                rk2_stage(first, codes), a["rec"], a["act"], a["n"], a["nbr_start"],
+                a["nbr_stop"], a["nbr_end"], a["nbr"], a["moved"], s["reach"], s["tight2"],
+                a["x"], a["v"], a["sig"], a["rho"], a["x0"], a["v0"], a["sig0"], a["rho0"],
+                a["acc"], s["dt"], a["dt_min"], a["typ"], a["src"], a["xr"], a["counts"],
+                s["check"], a["prm"],
+            )  # fmt: skip
+        self._graph = builder.compile()
+        self._bound: dict[str, object] = {}
+
+    def bind(
+        self,
+        work: WorkingArrays,
+        markers: MarkerArrays,
+        marker_offset: int,
+        prm: ti.Ndarray,
+        dt_min: ti.Ndarray,
+        moved: ti.Ndarray,
+        counts: ti.Ndarray,
+    ) -> None:
+        """Point the graph at these arrays (again after every rebuild: they may be new).
+
+        Args:
+            work: working arrays; markers, marker_offset: body-marker arrays and the storage
+                index of the first marker.
+            prm: packed parameters; dt_min: 1-entry reduction of the variable-step candidate;
+            moved: 1-entry soil displacement of stage 1 [m]; counts: divergence counters.
+        """
+        bound = {name: getattr(work, name) for name in _WORKING}
+        bound |= {"marker_vel": markers.vel, "marker_acc": markers.acc, "prm": prm}
+        bound |= {"dt_min": dt_min, "moved": moved, "counts": counts}
+        bound["marker_offset"] = marker_offset
+        self._bound = bound
+
+    def run(
+        self, n_work: int, tight2: float, reach: float, dt: float, check: bool, unlimited: float
+    ) -> None:
+        """One RK2 step of the ``n_work`` bound working particles.
+
+        Args:
+            tight2: stage 1 first tightens every list to this squared radius [m^2] (0: lists
+                as they are).
+            reach: stage 2 uses the tightened lists while the soil moved at most this far in
+                stage 1 [m], else whole lists (stage 1 runs with ``unlimited``).
+            dt: the step [s]; check: stage 2 fills the divergence counters.
+        """
+        args = self._bound
+        args["n"] = n_work
+        args |= {"reach_1": unlimited, "tight2_1": tight2, "dt_1": 0.5 * dt, "check_1": 0}
+        args |= {"reach_2": reach, "tight2_2": 0.0, "dt_2": dt, "check_2": 1 if check else 0}
+        self._graph.run(args)
+
+
+def _array(name: str, dtype) -> ti.graph.Arg:
+    return ti.graph.Arg(ti.graph.ArgKind.NDARRAY, name, dtype, ndim=1)
+
+
+def _scalar(name: str, dtype) -> ti.graph.Arg:
+    return ti.graph.Arg(ti.graph.ArgKind.SCALAR, name, dtype)

@@ -156,7 +156,7 @@ class CRMTerrain:
         self._last_boxes_on: bool | None = None
         self._body_dev = host_array(ti.f32, (1, BODY_STATE_WIDTH))
         self._wrench = WrenchReducer([])
-        self._dt_min = host_array(ti.f32, (1,))
+        self._dt_min = ti.ndarray(dtype=ti.f32, shape=1)
         self._moved = ti.ndarray(dtype=ti.f32, shape=1)  # stage-1 soil displacement [m]
 
     # ------------------------------------------------------------------ building
@@ -281,6 +281,10 @@ class CRMTerrain:
             self.settings.max_escaped_fraction * n_soil,
         )
         self._monitor.escaped = escaped
+        prm = self._prm.to_numpy()
+        prm[par.DOMAIN_LO : par.DOMAIN_LO + 3] = bbox_lo - margin
+        prm[par.DOMAIN_HI : par.DOMAIN_HI + 3] = bbox_hi + margin
+        self._prm.from_numpy(prm)
         radius = (SUPPORT_OVER_H + self.settings.skin) * self.h
         self._search = NeighborSearch(bbox_lo, bbox_hi, radius, self.spacing)
         self._store, self._markers = store, markers
@@ -488,13 +492,16 @@ class CRMTerrain:
                 refresh_markers(w.typ, w.src, self._n_work, self._store.x, w.x)
             tight2, reach = self._tightening()
         dt = self.dt
-        w, n, reset = self._work, self._n_work, self.settings.density_reset
-        fixed = (self._markers, self._marker_offset, self._prm, self._body_dev, self._dt_min)
-        fixed += (self._codes, self._moved, self._monitor)
+        w = self._work
         # reused lists need the soil displacement after every step
         check = self.settings.skin > 0.0 or (self._steps + 1) % self.settings.check_interval == 0
-        passes.stage(w, n, *fixed, None, _UNLIMITED, tight2, 0.5 * dt, reset, False)
-        passes.stage(w, n, *fixed, self._wrench, reach, 0.0, dt, reset, check)
+        graph = passes.step_graph(self._codes)
+        graph.bind(
+            w, self._markers, self._marker_offset, self._prm, self._dt_min, self._moved,
+            self._monitor.counts,
+        )  # fmt: skip
+        graph.run(self._n_work, tight2, reach, dt, check, _UNLIMITED)
+        self._wrench.reduce(w.x, w.acc, self._body_dev, self._prm)
         self._storage_stale = True
         self._wrench_cache = None
         self.time += dt
@@ -503,7 +510,7 @@ class CRMTerrain:
         if check:
             self._check()
         if self.settings.variable_time_step:
-            candidate = float(read(self._dt_min)[0]) * self.settings.variable_cfl
+            candidate = float(self._dt_min[0]) * self.settings.variable_cfl
             self.dt = min(self._fixed_dt, max(_MIN_VARIABLE_DT, candidate))
 
     def _check(self) -> None:

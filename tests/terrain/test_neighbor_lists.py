@@ -107,3 +107,71 @@ def test_active_domains_flag_exactly_the_particles_in_their_boxes():
     assert 0 < active.sum() < 0.5 * terrain.num_soil
     np.testing.assert_array_equal(active, inside_any(0.0))
     np.testing.assert_array_equal(working_soil, inside_any(margin))
+
+
+def _brute_force_lists(terrain: CRMTerrain) -> dict[int, set[int]]:
+    """Expected lists of the working set from the positions they were built from: active soil,
+    walls and markers list their allowed neighbours within the list radius, frozen soil none."""
+    work, n = terrain._work, terrain._n_work
+    act = work.act.to_numpy()[:n]
+    typ = work.typ.to_numpy()[:n]
+    src = work.src.to_numpy()[:n]
+    expected = _brute_force(terrain)
+    for i in np.nonzero((typ == SOIL) & (act == 0))[0]:
+        expected[int(src[i])] = set()
+    return expected
+
+
+def test_lists_over_the_grid_cells_of_one_active_box_are_exact():
+    """With one active box near the end of a long bed, a rebuild counts, sorts and searches
+    only the grid cells around the box (about two fifths of them here); the lists of the
+    working set must still be exactly the pairs within the radius."""
+    terrain = CRMTerrain(spacing=SPACING, arch="cpu", settings=SPHSettings())
+    terrain.add_soil_box((0.0, 0.0, 0.0), (3.0, 0.4, 0.16))
+    terrain.add_container((0.0, 0.0, 0.0), (3.0, 0.4, 0.24))
+    shell = np.random.default_rng(5).normal(size=(200, 3))
+    shell *= 0.08 / np.linalg.norm(shell, axis=1, keepdims=True)
+    body = terrain.add_body(shell)
+    terrain.set_body_state(body, (2.7, 0.21, 0.17), (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
+    terrain.set_active_domain((0.3, 0.3, 0.3))
+    terrain.step()
+
+    search = terrain._search
+    box = terrain._boxes()
+    margin = terrain.settings.active_margin * terrain.h
+    reach = (box[:, 0].min(axis=0) - margin, box[:, 1].max(axis=0) + margin)
+    _, dims = search._grid_over(*(r.astype(np.float32) for r in reach))
+    assert np.prod(dims) < 0.5 * search.num_cells
+    got, want = _lists_by_storage(terrain), _brute_force_lists(terrain)
+    assert got.keys() == want.keys()
+    assert all(got[k] == want[k] for k in want)
+    kinds = terrain._work.typ.to_numpy()[: terrain._n_work]
+    assert np.any(kinds == BODY) and np.count_nonzero(kinds == SOIL) < 0.5 * terrain.num_soil
+
+
+def test_stage_one_puts_the_pairs_within_the_front_radius_first():
+    """Between rebuilds, stage 1 reorders each list so that exactly the neighbours closer
+    than the front radius (2h + 2 dt v_max + 0.02 h, from the positions at the start of the
+    step) come first, in their previous relative order, and the rest follow."""
+    terrain = CRMTerrain(spacing=SPACING, arch="cpu", settings=SPHSettings(rebuild_interval=10))
+    terrain.add_soil_box((0.0, 0.0, 0.0), (0.8, 0.4, 0.16))
+    terrain.add_container((0.0, 0.0, 0.0), (0.8, 0.4, 0.24))
+    terrain.step()  # builds the lists
+    work, n = terrain._work, terrain._n_work
+    assert not terrain._needs_rebuild()
+    x = work.x.to_numpy()[:n].astype(np.float64)  # start of the step
+    start, stop = work.nbr_start.to_numpy()[:n], work.nbr_stop.to_numpy()[:n]
+    before = work.nbr.to_numpy().copy()
+    radius2, _ = terrain._tightening()
+    rebuilds = terrain.neighbor_rebuilds
+    terrain.step()
+    assert terrain.neighbor_rebuilds == rebuilds
+    after, end = work.nbr.to_numpy(), work.nbr_end.to_numpy()[:n]
+    typ, act = work.typ.to_numpy()[:n], work.act.to_numpy()[:n]
+    listed = np.nonzero((typ != SOIL) | (act == 1))[0]
+    assert np.any(stop[listed] > end[listed])  # some pairs are in the skin only
+    for i in listed:
+        old = before[start[i] : stop[i]]
+        near = np.sum((x[old] - x[i]) ** 2, axis=1) < radius2
+        np.testing.assert_array_equal(after[start[i] : end[i]], old[near])
+        assert set(after[end[i] : stop[i]]) == set(old[~near])
