@@ -1,4 +1,4 @@
-"""Small arrays that the host writes or reads every step (body poses, wrenches, counters).
+"""Small arrays that the host writes or reads often (body poses, wrenches, active boxes).
 
 On the CPU they are numpy arrays: Taichi kernels take a numpy argument in place, so writing
 one before a launch or reading it after is a plain memory access. A Taichi ``to_numpy`` or

@@ -2,8 +2,9 @@
 
 Stage 2 of a checked step counts the offending soil particles as it advances them
 (:func:`~rover_terrain_env.terrain.integrate.check_particle`, into the monitor's
-``counts``); :class:`DivergenceMonitor` holds those counters and the domain box and turns the
-counts into a message (what diverged, how many, one particle index) or None; the terrain adds
+``counts``; the stage reads the domain box from the parameter array);
+:class:`DivergenceMonitor` holds those counters and the domain box and turns the counts into
+a message (what diverged, how many, one particle index) or None; the terrain adds
 the particle position and raises TerrainDivergenceError.
 """
 
