@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import taichi as ti
 
-from rover_terrain_env.terrain.runtime import active_arch
+from rover_terrain_env.terrain.runtime import on_cpu
 
 HostArray = np.ndarray | ti.Ndarray
 
@@ -25,7 +25,7 @@ _SCALARS = {ti.f32: np.float32, ti.i32: np.int32}
 
 def host_array(dtype, shape: tuple[int, ...]) -> HostArray:
     """A zero-filled array of ``shape`` elements of ``dtype`` for the running arch."""
-    if active_arch() == "cuda":
+    if not on_cpu():
         return ti.ndarray(dtype=dtype, shape=shape)
     if dtype in _SCALARS:
         return np.zeros(shape, _SCALARS[dtype])

@@ -52,7 +52,7 @@ class NeighborSearch:
 
     def _set_boxes(self, boxes: np.ndarray) -> int:
         count = len(boxes)
-        if count > len(self.box_lo):
+        if count > self.box_lo.shape[0]:
             self.box_lo = host_array(ti.math.vec3, (count,))
             self.box_hi = host_array(ti.math.vec3, (count,))
         if count:
@@ -159,15 +159,17 @@ class NeighborSearch:
         self, reach_lo: np.ndarray, reach_hi: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Corner [m] and cells per axis of the part of the full grid that covers the box
-        [reach_lo, reach_hi] [m] (one cell of padding, x rounded up to whole tiles).
+        [reach_lo, reach_hi] [m] (padded by the search reach of ``grid.CELL_REACH`` cells, x
+        rounded up to whole tiles).
 
         Every extended-active particle lies in that box, so a rebuild counts, scans and sorts
         only those cells (a few tenths of the 5 m rover patch's grid); a particle outside it
         (a body marker far from its box) is clamped into a border cell, which keeps the
         search exact.
         """
-        first = np.floor((reach_lo - self.lo) / self.cell).astype(np.int64) - 1
-        last = np.floor((reach_hi - self.lo) / self.cell).astype(np.int64) + 1
+        pad = grid.CELL_REACH
+        first = np.floor((reach_lo - self.lo) / self.cell).astype(np.int64) - pad
+        last = np.floor((reach_hi - self.lo) / self.cell).astype(np.int64) + pad
         first = np.clip(first, 0, self.dims - 1)
         last = np.clip(last, first, self.dims - 1)
         dims = last - first + 1

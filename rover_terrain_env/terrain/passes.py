@@ -88,7 +88,8 @@ class StepGraph:
         moved: ti.Ndarray,
         counts: ti.Ndarray,
     ) -> None:
-        """Point the graph at these arrays (again after every rebuild: they may be new).
+        """Point the next :meth:`run` at these arrays (bind before every run: a rebuild may
+        replace them, and the graph, shared by every terrain, keeps none after a run).
 
         Args:
             work: working arrays; markers, marker_offset: body-marker arrays and the storage
@@ -119,6 +120,7 @@ class StepGraph:
         args |= {"reach_1": unlimited, "tight2_1": tight2, "dt_1": 0.5 * dt, "check_1": 0}
         args |= {"reach_2": reach, "tight2_2": 0.0, "dt_2": dt, "check_2": 1 if check else 0}
         self._graph.run(args)
+        self._bound = {}  # the graph is shared: hold no terrain's arrays between steps
 
 
 def _array(name: str, dtype) -> ti.graph.Arg:

@@ -84,7 +84,13 @@ def small_loops_serial() -> bool:
     over the ~2 000 body markers or the bookkeeping of a ~20 000-entry working set. False on
     a GPU, where a serial loop runs on a single thread.
     """
-    return _active_arch == "cpu"
+    return on_cpu()
+
+
+def on_cpu() -> bool:
+    """Whether the running Taichi runtime is a CPU backend (also for one adopted from other
+    code, which may run on a GPU that this module does not name)."""
+    return ti.lang.impl.current_cfg().arch in (ti.x64, ti.arm64)
 
 
 def active_arch() -> str | None:

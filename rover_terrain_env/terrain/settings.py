@@ -81,8 +81,9 @@ class SPHSettings:
             particles has left the domain [m]; 0.5.
         max_escaped_fraction: more than this fraction of soil particles outside the domain
             raises TerrainDivergenceError [-]; 0.01.
-        check_interval: run the divergence check every this many steps [-]; 1. With
-            rebuild_interval > 1 it runs every step (it measures the displacements).
+        check_interval: run the divergence check every this many steps [-]; 1. With a
+            neighbour skin (rebuild_interval > 1 and neighbor_skin > 0) it runs every step
+            (it measures the displacements).
     """
 
     kernel: str = "wendland"

@@ -129,4 +129,4 @@ class WrenchReducer:
 
     def nbytes(self) -> int:
         """Bytes of the reduction arrays."""
-        return 4 * self.slot.shape[0] + 24 * (self.part_force.shape[0] + len(self.wrench))
+        return 4 * self.slot.shape[0] + 24 * (self.part_force.shape[0] + self.wrench.shape[0])

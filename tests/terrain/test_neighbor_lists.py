@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rover_terrain_env.terrain import CRMTerrain, SPHSettings
-from rover_terrain_env.terrain.state import BODY, SOIL
+from rover_terrain_env.terrain.state import BODY, SOIL, WALL
 
 SPACING = 0.04
 
@@ -168,7 +168,7 @@ def test_stage_one_puts_the_pairs_within_the_front_radius_first():
     assert terrain.neighbor_rebuilds == rebuilds
     after, end = work.nbr.to_numpy(), work.nbr_end.to_numpy()[:n]
     typ, act = work.typ.to_numpy()[:n], work.act.to_numpy()[:n]
-    listed = np.nonzero((typ != SOIL) | (act == 1))[0]
+    listed = np.nonzero((typ == WALL) | (typ == BODY) | ((typ == SOIL) & (act == 1)))[0]
     assert np.any(stop[listed] > end[listed])  # some pairs are in the skin only
     for i in listed:
         old = before[start[i] : stop[i]]
