@@ -361,16 +361,12 @@ def fill_neighbors(
 
 
 @ti.kernel
-def room_from_lengths(n: ti.i32, nbr_start: I1, nbr_stop: I1, nbr_end: I1):
+def room_from_lengths(n: ti.i32, nbr_start: I1, nbr_stop: I1):
     """After a fill that overflowed: each list's exact length (the fill counts past its room,
-    ``nbr_stop - nbr_start``) becomes its room in ``nbr_start``, ready for the scan.
-    ``nbr_end`` is scratch (the next fill rewrites it)."""
+    ``nbr_stop - nbr_start``) becomes its room in ``nbr_start``, ready for the scan."""
     ti.loop_config(serialize=ti.static(small_loops_serial()))
     for i in range(n):
-        nbr_end[i] = nbr_stop[i] - nbr_start[i]
-    ti.loop_config(serialize=ti.static(small_loops_serial()))
-    for i in range(n):  # a new task: every length is read before any start is overwritten
-        nbr_start[i] = nbr_end[i]
+        nbr_start[i] = nbr_stop[i] - nbr_start[i]
     nbr_start[n] = 0
 
 
@@ -386,6 +382,10 @@ def record_counts(
         if needs_list(kind(rec[i]), ti.cast(act[i], ti.i32)) == 1:
             length = nbr_stop[i] - nbr_start[i]
         last_count[src[i]] = length
+
+
+#: a ``reach`` of :func:`list_end` that never switches to the whole lists [m]
+UNLIMITED_REACH = 1.0e30
 
 
 @ti.func

@@ -252,7 +252,7 @@ def check_particle(
     domain box (then freeze it: type ESCAPED, velocity 0), and raise its speed and its
     displacement since the last neighbour rebuild (``xr``) into the maxima.
 
-    counts (:data:`NUM_COUNTS` entries, zeroed by stage 1, read by the host in place):
+    counts (:data:`NUM_COUNTS` entries, zeroed by stage 1, read by :func:`copy_counts`):
     [non-finite, too fast, escaped, a storage index of each, max speed [m/s], max
     displacement [m]], the last two as float32 bit patterns (:func:`raise_bits_to`; body
     markers follow their prescribed motion, the terrain bounds their displacement from the

@@ -148,7 +148,7 @@ class NeighborSearch:
                 work.nbr_start,
             )  # fmt: skip
             if fill():  # a list outgrew its room: the fill counted every list exactly
-                grid.room_from_lengths(n_work, work.nbr_start, work.nbr_stop, work.nbr_end)
+                grid.room_from_lengths(n_work, work.nbr_start, work.nbr_stop)
                 fill()
         grid.record_counts(
             work.rec, work.act, work.src, n_work, work.nbr_start, work.nbr_stop, store.count

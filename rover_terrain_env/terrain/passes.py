@@ -11,7 +11,7 @@ wrench.
 The six kernels run as one compute graph (``ti.graph``): one launch from Python, whose
 arguments are set in C++. Launched one by one, Taichi's Python launch path spent about 1 ms per
 step on their ~120 arguments on the 2-core CPU, more than the work of the smaller kernels. The
-graph is compiled once per set of compile-time switches; the arrays are bound at every run.
+graph is compiled once per set of compile-time switches; each run is handed its arrays.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import functools
 import taichi as ti
 
 from rover_terrain_env.terrain.bce import extrapolate_bce
+from rover_terrain_env.terrain.grid import UNLIMITED_REACH
 from rover_terrain_env.terrain.integrate import rk2_stage
 from rover_terrain_env.terrain.records import RECORD, pack_records
 from rover_terrain_env.terrain.state import MarkerArrays, WorkingArrays, vec6
@@ -45,7 +46,7 @@ _STAGE_SCALARS = {"reach": ti.f32, "tight2": ti.f32, "dt": ti.f32, "check": ti.i
 @functools.cache
 def step_graph(codes: tuple) -> StepGraph:
     """The step graph of the switches ``codes``, compiled once per process and shared by
-    every terrain that uses them (bind before each run)."""
+    every terrain that uses them."""
     return StepGraph(codes)
 
 
@@ -76,51 +77,43 @@ class StepGraph:
                 s["check"], a["prm"],
             )  # fmt: skip
         self._graph = builder.compile()
-        self._bound: dict[str, object] = {}
 
-    def bind(
+    def run(
         self,
         work: WorkingArrays,
+        n_work: int,
         markers: MarkerArrays,
         marker_offset: int,
         prm: ti.Ndarray,
         dt_min: ti.Ndarray,
         moved: ti.Ndarray,
         counts: ti.Ndarray,
+        tight2: float,
+        reach: float,
+        dt: float,
+        check: bool,
     ) -> None:
-        """Point the next :meth:`run` at these arrays (bind before every run: a rebuild may
-        replace them, and the graph, shared by every terrain, keeps none after a run).
+        """One RK2 step of the first ``n_work`` working particles (the graph, shared by
+        every terrain, keeps none of these arrays).
 
         Args:
             work: working arrays; markers, marker_offset: body-marker arrays and the storage
                 index of the first marker.
             prm: packed parameters; dt_min: 1-entry reduction of the variable-step candidate;
             moved: 1-entry soil displacement of stage 1 [m]; counts: divergence counters.
-        """
-        bound = {name: getattr(work, name) for name in _WORKING}
-        bound |= {"marker_vel": markers.vel, "marker_acc": markers.acc, "prm": prm}
-        bound |= {"dt_min": dt_min, "moved": moved, "counts": counts}
-        bound["marker_offset"] = marker_offset
-        self._bound = bound
-
-    def run(
-        self, n_work: int, tight2: float, reach: float, dt: float, check: bool, unlimited: float
-    ) -> None:
-        """One RK2 step of the ``n_work`` bound working particles.
-
-        Args:
             tight2: stage 1 first tightens every list to this squared radius [m^2] (0: lists
                 as they are).
             reach: stage 2 uses the tightened lists while the soil moved at most this far in
-                stage 1 [m], else whole lists (stage 1 runs with ``unlimited``).
+                stage 1 [m], else whole lists (stage 1 reads the fronts it builds).
             dt: the step [s]; check: stage 2 fills the divergence counters.
         """
-        args = self._bound
-        args["n"] = n_work
-        args |= {"reach_1": unlimited, "tight2_1": tight2, "dt_1": 0.5 * dt, "check_1": 0}
+        args = {name: getattr(work, name) for name in _WORKING}
+        args |= {"marker_vel": markers.vel, "marker_acc": markers.acc, "prm": prm}
+        args |= {"dt_min": dt_min, "moved": moved, "counts": counts}
+        args |= {"n": n_work, "marker_offset": marker_offset}
+        args |= {"reach_1": UNLIMITED_REACH, "tight2_1": tight2, "dt_1": 0.5 * dt, "check_1": 0}
         args |= {"reach_2": reach, "tight2_2": 0.0, "dt_2": dt, "check_2": 1 if check else 0}
         self._graph.run(args)
-        self._bound = {}  # the graph is shared: hold no terrain's arrays between steps
 
 
 def _array(name: str, dtype) -> ti.graph.Arg:

@@ -35,7 +35,7 @@ from rover_terrain_env.terrain import builders, output, passes
 from rover_terrain_env.terrain import params as par
 from rover_terrain_env.terrain.errors import TerrainDivergenceError
 from rover_terrain_env.terrain.forces import FREE_SURFACE_CODES, SHIFT_CODES
-from rover_terrain_env.terrain.grid import scatter_back
+from rover_terrain_env.terrain.grid import UNLIMITED_REACH, scatter_back
 from rover_terrain_env.terrain.host_arrays import host_array, read, write
 from rover_terrain_env.terrain.integrate import (
     BODY_STATE_WIDTH,
@@ -62,7 +62,6 @@ from rover_terrain_env.validation import ParameterError, check_int_range, check_
 
 DEFAULT_ACTIVE_BOX = (0.4, 0.4, 0.4)  # full size of the active box [m] (paper code, §4)
 _MIN_VARIABLE_DT = 1.0e-6  # floor of the variable step [s] (Chrono ChFsiSystem)
-_UNLIMITED = 1.0e30  # displacement limit that never switches to the whole lists [m]
 _TIGHT_FLOOR = 0.02  # least widening of the tightened lists, times h [-]
 
 
@@ -442,7 +441,7 @@ class CRMTerrain:
         used). Returns ((2h + delta)^2 [m^2], delta / 2 [m]); (0, unlimited) without a skin.
         """
         if self.settings.skin <= 0.0:
-            return 0.0, _UNLIMITED
+            return 0.0, UNLIMITED_REACH
         delta = 2.0 * self.dt * self._monitor.max_speed + _TIGHT_FLOOR * self.h
         return (SUPPORT_OVER_H * self.h + delta) ** 2, 0.5 * delta
 
@@ -483,24 +482,22 @@ class CRMTerrain:
         """
         self._ensure_built()
         self._upload_bodies()
-        tight2, reach = 0.0, _UNLIMITED  # lists as built: valid for the whole step
+        tight2, reach = 0.0, UNLIMITED_REACH  # lists as built: valid for the whole step
         if self._needs_rebuild():
             self._rebuild()
         else:
-            w = self._work
             if self._markers.m:
+                w = self._work
                 refresh_markers(w.typ, w.src, self._n_work, self._store.x, w.x)
             tight2, reach = self._tightening()
         dt = self.dt
         w = self._work
         # reused lists need the soil displacement after every step
         check = self.settings.skin > 0.0 or (self._steps + 1) % self.settings.check_interval == 0
-        graph = passes.step_graph(self._codes)
-        graph.bind(
-            w, self._markers, self._marker_offset, self._prm, self._dt_min, self._moved,
-            self._monitor.counts,
+        passes.step_graph(self._codes).run(
+            w, self._n_work, self._markers, self._marker_offset, self._prm, self._dt_min,
+            self._moved, self._monitor.counts, tight2, reach, dt, check,
         )  # fmt: skip
-        graph.run(self._n_work, tight2, reach, dt, check, _UNLIMITED)
         self._wrench.reduce(w.x, w.acc, self._body_dev, self._prm)
         self._storage_stale = True
         self._wrench_cache = None

@@ -129,4 +129,5 @@ class WrenchReducer:
 
     def nbytes(self) -> int:
         """Bytes of the reduction arrays."""
-        return 4 * self.slot.shape[0] + 24 * (self.part_force.shape[0] + self.wrench.shape[0])
+        partial_sums = 2 * self.part_force.shape[0]  # force and torque per chunk
+        return 4 * self.slot.shape[0] + 12 * (partial_sums + 2 * self.wrench.shape[0])
