@@ -207,6 +207,19 @@ def gap(p: ti.f32, start: ti.f32, cell: ti.f32) -> ti.f32:
 
 
 @ti.func
+def row_segment(
+    first: ti.i32, last: ti.i32, cy: ti.i32, cz: ti.i32, dims: ti.math.ivec3, cell_start: I1
+) -> ti.math.ivec3:
+    """The cells ``first`` .. stop of the x-row (cy, cz), stop = ``last`` or the end of
+    first's x-tile if that comes sooner: (begin, end, stop), their particles being the
+    sorted slots begin .. end - 1 (one contiguous range, see :func:`cell_index`)."""
+    stop = ti.min(last, first - first % TILE + TILE - 1)
+    begin = cell_start[cell_index(ti.math.ivec3(first, cy, cz), dims)]
+    end = cell_start[cell_index(ti.math.ivec3(stop, cy, cz), dims) + 1]
+    return ti.math.ivec3(begin, end, stop)
+
+
+@ti.func
 def needs_list(t: ti.i32, a: ti.i32) -> ti.i32:
     return ti.cast((t == SOIL and a == 1) or t == WALL or t == BODY, ti.i32)  # noqa: SIM109
 
@@ -259,11 +272,9 @@ def visit_neighbors(
                 # the row's cells lo_c[0]..hi_c[0]: one contiguous range per x-tile (<= 2)
                 first = lo_c[0]
                 for _ in range(2):
-                    stop = ti.min(hi_c[0], first - first % TILE + TILE - 1)
-                    if first <= stop:
-                        begin = cell_start[cell_index(ti.math.ivec3(first, cy, cz), dims)]
-                        end = cell_start[cell_index(ti.math.ivec3(stop, cy, cz), dims) + 1]
-                        for j in range(begin, end):
+                    if first <= hi_c[0]:
+                        seg = row_segment(first, hi_c[0], cy, cz, dims, cell_start)
+                        for j in range(seg[0], seg[1]):
                             if j != i and pair_allowed(t, kind(rec[j])) == 1:
                                 d = xi - position(rec[j])
                                 if d.dot(d) < radius2:
@@ -271,7 +282,7 @@ def visit_neighbors(
                                         if base + count < limit:  # reserved room only
                                             nbr[base + count] = j
                                     count += 1
-                    first = stop + 1
+                        first = seg[2] + 1
     return count
 
 

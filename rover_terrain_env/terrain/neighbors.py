@@ -9,7 +9,8 @@ import numpy as np
 import taichi as ti
 
 from rover_terrain_env.terrain import grid
-from rover_terrain_env.terrain.host_arrays import host_array, write
+from rover_terrain_env.terrain.host_arrays import host_array, read, write
+from rover_terrain_env.terrain.list_reuse import count_missing_pairs
 from rover_terrain_env.terrain.scan import Scanner
 from rover_terrain_env.terrain.state import GROWTH, StorageArrays, WorkingArrays
 
@@ -49,6 +50,8 @@ class NeighborSearch:
         self.scanner = Scanner()
         self.box_lo = host_array(ti.math.vec3, (1,))
         self.box_hi = host_array(ti.math.vec3, (1,))
+        self._built: tuple[ti.math.vec3, ti.math.ivec3] | None = None  # last rebuild's grid
+        self._missing = host_array(ti.i32, (1,))
 
     def _set_boxes(self, boxes: np.ndarray) -> int:
         count = len(boxes)
@@ -129,6 +132,7 @@ class NeighborSearch:
             work.xr,
             work.rec,
         )
+        self._built = (lo, dims)
         radius2 = self.radius**2
         args = (lo, self.cell, dims, self.counts, radius2, work.nbr_start)
 
@@ -154,6 +158,30 @@ class NeighborSearch:
             work.rec, work.act, work.src, n_work, work.nbr_start, work.nbr_stop, store.count
         )
         return work, n_work
+
+    def missing_pairs(
+        self,
+        work: WorkingArrays,
+        n_work: int,
+        support: float,
+        dt: float,
+        floor: float,
+        soil_moved: float,
+        markers_moved: float,
+    ) -> int:
+        """Pairs that can interact during the coming step but are absent from the lists of
+        the last rebuild (:func:`~rover_terrain_env.terrain.list_reuse.count_missing_pairs`,
+        same arguments; ``work.x`` must hold this step's marker positions)."""
+        if self._built is None:
+            raise RuntimeError("missing_pairs needs the grid of a rebuild")
+        lo, dims = self._built
+        write(self._missing, np.zeros(1, np.int32))
+        count_missing_pairs(
+            work.x, work.xr, work.v, work.typ, work.act, n_work, lo, self.cell, dims,
+            self.counts, support, self.radius, dt, floor, soil_moved, markers_moved,
+            self._missing,
+        )  # fmt: skip
+        return int(read(self._missing)[0])
 
     def _grid_over(
         self, reach_lo: np.ndarray, reach_hi: np.ndarray

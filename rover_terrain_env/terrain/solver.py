@@ -367,6 +367,8 @@ class CRMTerrain:
         return force[b].copy(), torque[b].copy()
 
     def _upload_bodies(self) -> None:
+        """Place the markers at this step's poses: in storage and, between rebuilds, in the
+        working set (the list check and the pair loops read them there)."""
         if self._bodies_dirty and self._markers.m:
             write(self._body_dev, self._body_host)
             store = self._store
@@ -380,6 +382,9 @@ class CRMTerrain:
                 self._markers.vel,
                 self._markers.acc,
             )
+            if self._working_valid:
+                w = self._work
+                refresh_markers(w.typ, w.src, self._n_work, store.x, w.x)
         self._bodies_dirty = False
 
     @property
@@ -446,23 +451,34 @@ class CRMTerrain:
         return (SUPPORT_OVER_H * self.h + delta) ** 2, 0.5 * delta
 
     def _pairs_within_skin(self) -> bool:
-        """Whether the lists still hold every pair closer than 2h.
+        """Whether the lists still hold every pair that can come closer than 2h this step.
 
         A pair missing from lists of radius 2h + s can come closer than 2h only if the two
         particles together moved more than s since the rebuild. Soil moved at most the
         displacement of the last check plus one step at its largest speed (this step's
-        stages); a marker at most the shift of its body origin plus the chord of the body's
-        rotation at the farthest marker, 2 r_max sin(angle / 2) (exact from the poses
-        already placed for this step). Walls do not move.
+        stages) plus a floor; a marker at most the shift of its body origin plus the chord of
+        the body's rotation at the farthest marker, 2 r_max sin(angle / 2) (exact from the
+        poses already placed for this step). Walls do not move. When these bounds allow a
+        missing pair, the particles that moved more than s / 2 are searched pair by pair
+        (:mod:`~rover_terrain_env.terrain.list_reuse`).
         """
         skin = self.settings.skin * self.h
-        soil = self._monitor.max_displacement + self.dt * self._monitor.max_speed
-        return 2.0 * soil <= skin and soil + self._marker_displacement_bound() <= skin
+        floor = _TIGHT_FLOOR * self.h
+        soil = self._monitor.max_displacement + self.dt * self._monitor.max_speed + floor
+        markers = float(self._marker_displacements().max(initial=0.0))
+        if 2.0 * soil <= skin and soil + markers <= skin:
+            return True
+        support = SUPPORT_OVER_H * self.h
+        missing = self._search.missing_pairs(
+            self._work, self._n_work, support, self.dt, floor, soil, markers
+        )
+        return missing == 0
 
-    def _marker_displacement_bound(self) -> float:
-        """Largest displacement of any body marker since the last rebuild [m] (bound)."""
+    def _marker_displacements(self) -> np.ndarray:
+        """Per body, the largest displacement of any of its markers since the last rebuild
+        [m] (a bound)."""
         if not len(self._body_markers):
-            return 0.0
+            return np.zeros(0)
         now = self._body_host[:, 0:7].astype(np.float64)
         then = self._poses_at_rebuild
         shift = np.linalg.norm(now[:, 0:3] - then[:, 0:3], axis=1)
@@ -471,7 +487,7 @@ class CRMTerrain:
         gap2 = np.sum((sign * q - q0) ** 2, axis=1)  # |q - q0|^2 = 2 (1 - cos(angle / 2))
         one_minus_cos = np.clip(0.5 * gap2, 0.0, 1.0)
         sin_half = np.sqrt(one_minus_cos * (2.0 - one_minus_cos))
-        return float(np.max(shift + 2.0 * self._marker_radius * sin_half))
+        return shift + 2.0 * self._marker_radius * sin_half
 
     def step(self) -> None:
         """Advance the soil by one RK2 (midpoint) step of ``self.dt`` seconds.
@@ -486,9 +502,6 @@ class CRMTerrain:
         if self._needs_rebuild():
             self._rebuild()
         else:
-            if self._markers.m:
-                w = self._work
-                refresh_markers(w.typ, w.src, self._n_work, self._store.x, w.x)
             tight2, reach = self._tightening()
         dt = self.dt
         w = self._work

@@ -32,3 +32,20 @@ def block_markers(size: tuple[float, float, float], spacing: float) -> np.ndarra
     axes = [np.arange(0.5 * spacing, s, spacing) - 0.5 * s for s in size]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
     return grid.reshape(-1, 3)
+
+
+def buried_sphere(
+    seed: int, spacing: float = 0.04, settings: SPHSettings | None = None
+) -> tuple[CRMTerrain, int]:
+    """A 0.8 x 0.4 x 0.16 m bed in a container with a half-buried spherical shell of 300
+    random markers (radius 0.1 m, centre (0.4, 0.2, 0.16)), after one step (lists built).
+    Returns the terrain and the body id."""
+    terrain = CRMTerrain(spacing=spacing, arch="cpu", settings=settings or SPHSettings())
+    terrain.add_soil_box((0.0, 0.0, 0.0), (0.8, 0.4, 0.16))
+    terrain.add_container((0.0, 0.0, 0.0), (0.8, 0.4, 0.24))
+    shell = np.random.default_rng(seed).normal(size=(300, 3))
+    shell *= 0.1 / np.linalg.norm(shell, axis=1, keepdims=True)
+    body = terrain.add_body(shell)
+    terrain.set_body_state(body, (0.4, 0.2, 0.16), (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
+    terrain.step()
+    return terrain, body

@@ -7,24 +7,12 @@ set equality is the only acceptable tolerance: a missing pair silently drops a f
 
 import numpy as np
 import pytest
+from terrain_setups import buried_sphere
 
 from rover_terrain_env.terrain import CRMTerrain, SPHSettings
 from rover_terrain_env.terrain.state import BODY, SOIL, WALL
 
 SPACING = 0.04
-
-
-def _terrain(seed: int) -> CRMTerrain:
-    """A jittered bed in a container with one spherical body half buried."""
-    terrain = CRMTerrain(spacing=SPACING, arch="cpu", settings=SPHSettings())
-    terrain.add_soil_box((0.0, 0.0, 0.0), (0.8, 0.4, 0.16))
-    terrain.add_container((0.0, 0.0, 0.0), (0.8, 0.4, 0.24))
-    shell = np.random.default_rng(seed).normal(size=(300, 3))
-    shell *= 0.1 / np.linalg.norm(shell, axis=1, keepdims=True)
-    body = terrain.add_body(shell)
-    terrain.set_body_state(body, (0.4, 0.2, 0.16), (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
-    terrain.step()
-    return terrain
 
 
 def _lists_by_storage(terrain: CRMTerrain) -> dict[int, set[int]]:
@@ -53,7 +41,7 @@ def test_lists_hold_exactly_the_pairs_within_the_radius(room):
     """Every particle (soil, wall, body marker) lists exactly its allowed neighbours within
     2h, whether the reserved room fits (a second rebuild sizes it from the first) or every
     list overflows (room 1 for lists without history: the exact count-and-refill path)."""
-    terrain = _terrain(seed=3)
+    terrain, _ = buried_sphere(seed=3, spacing=SPACING)
     terrain._sync_storage()
     x = terrain._store.x.to_numpy()
     jitter = np.random.default_rng(4).normal(0.0, 0.2 * SPACING, (terrain.num_soil, 3))
