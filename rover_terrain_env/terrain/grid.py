@@ -23,6 +23,8 @@ One rebuild (crm.md §1.4, done here with a counting sort instead of a radix sor
 
 Between rebuilds, stage 1 of a step moves the pairs that can come within 2h during the step
 to the front of each list (:func:`tighten_list`), so the pair loops skip most of the skin.
+Whether the lists may be reused at all is decided against this grid too
+(:mod:`~rover_terrain_env.terrain.list_reuse`).
 
 Cells are cubes of half the list radius, searched +-2 cells around a particle's own cell.
 Particles outside the grid are clamped into the border cells, which keeps the search exact:

@@ -67,9 +67,11 @@ class SPHSettings:
         variable_cfl: the factor of the variable rule [-]; 0.3 (Chrono HEAD).
         rebuild_interval: neighbour lists are rebuilt at least every k steps [-]; 1 (Chrono
             default; the paper code used 10). Lists built with a skin are also rebuilt early
-            once two particles may together have moved more than the skin (soil from the
-            measured displacements, body markers from the body poses), so they never miss a
-            pair; the active boxes follow the bodies at each rebuild.
+            when a pair that can interact is missing from them: once two particles may
+            together have moved more than the skin (soil from the measured displacements,
+            body markers from the body poses), the particles that moved more than half of
+            it are checked pair by pair (:mod:`~rover_terrain_env.terrain.list_reuse`), so
+            the lists never miss a pair; the active boxes follow the bodies at each rebuild.
         neighbor_skin: extra search radius used when rebuild_interval > 1, as a fraction of h;
             0.15. For the rover (wheels at ~1 m/s and 10 rad/s, 2 cm) 0.3 with k = 10 was
             fastest: lists live ~7 steps; a wider skin costs more in the pair loops than it

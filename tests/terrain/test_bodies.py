@@ -100,8 +100,8 @@ def test_active_domain_matches_full_run_inside_the_box(settled_bed):
 
 
 def test_reused_neighbor_lists_match_every_step_rebuild(settled_bed):
-    """Lists kept for k steps with a skin of 0.15 h (and rebuilt early once anything moved
-    more than half the skin) contain every pair within 2h, so the run equals the k = 1 run up
+    """Lists kept for k steps with a skin of 0.15 h (and rebuilt early once a pair that can
+    interact is missing) contain every pair within 2h, so the run equals the k = 1 run up
     to the order of the sums: float32 rounding, < 1e-4 d0 in positions after 60 steps of
     indentation, and < 1e-3 of the block force."""
     from rover_terrain_env.terrain import SPHSettings
@@ -127,8 +127,9 @@ def test_reused_neighbor_lists_match_every_step_rebuild(settled_bed):
 def test_reused_lists_follow_a_rolling_body(settled_bed):
     """A block that slides at 0.5 m/s and spins at 20 rad/s about z while it sinks into the
     bed moves its markers (farthest at 6.4 cm) by up to ~0.8 mm per step, so the 0.15 h skin
-    (3.6 mm) lasts ~4 steps, fewer than k = 10. The lists must then be rebuilt early from the
-    body poses (the early rebuilds are counted), and the run equals the k = 1 run up to float32
+    (3.6 mm) lasts ~4 steps, fewer than k = 10. The lists must then be rebuilt early when the
+    pair check finds a marker pair missing (the early rebuilds are counted), and the run
+    equals the k = 1 run up to float32
     rounding of sums taken in another order: < 1e-4 d0 in positions after 60 steps, < 1e-3 of
     the block force."""
     from rover_terrain_env.terrain import SPHSettings
