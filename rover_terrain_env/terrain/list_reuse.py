@@ -13,12 +13,14 @@ u > s / 2 (a *suspect*: active soil or a body marker). Each suspect searches the
 last rebuild around its current position, out to 2h + its step motion + the largest
 displacement of any partner, and counts the candidates it may pair with (soil: anything but
 escaped soil; markers: soil) that are within interaction range now but were not within R at
-the rebuild. Zero counted means the lists are complete for the step.
+the rebuild. With active boxes, a suspect soil particle that has left its box by more than
+the wall reach of the extended set (minus 2h and its step motion) also counts: walls and soil
+beyond that reach are not in the grid. Zero counted means the lists are complete for the step.
 """
 
 import taichi as ti
 
-from rover_terrain_env.terrain.grid import cell_coords, gap, pair_allowed, row_segment
+from rover_terrain_env.terrain.grid import cell_coords, gap, inside, pair_allowed, row_segment
 from rover_terrain_env.terrain.state import B1, BODY, I1, SOIL, V3
 
 #: relative slack of the "not listed" test: a pair counts as listed only if clearly inside R,
@@ -83,6 +85,11 @@ def count_missing_pairs(
     floor: ti.f32,
     soil_moved: ti.f32,
     markers_moved: ti.f32,
+    box_lo: V3,
+    box_hi: V3,
+    nbox: ti.i32,
+    use_boxes: ti.i32,
+    box_reach: ti.f32,
     missing: I1,
 ):
     """Add to ``missing[0]`` the interacting pairs absent from the lists (see the module).
@@ -96,6 +103,8 @@ def count_missing_pairs(
             floor of active soil [m].
         soil_moved, markers_moved: bounds of u over active soil and over markers [m]; they
             widen the search around a suspect to every partner it could have met.
+        box_lo, box_hi, nbox, use_boxes: the active boxes of the last rebuild [m];
+            box_reach: the wall reach of its extended set minus 2h [m].
     """
     listed2 = list_radius * list_radius * (1.0 - LISTED_SLACK)
     half_skin = 0.5 * (list_radius - support)
@@ -110,6 +119,12 @@ def count_missing_pairs(
             c_hi = cell_coords(x[i] + reach, lo, cell, dims)
             xc = ti.min(ti.max(x[i], lo), lo + dims * cell)  # clamped, as in the rebuild
             found = 0
+            if t == SOIL and use_boxes == 1:
+                pad = box_reach - own
+                kept = 0
+                for b in range(nbox):
+                    kept = ti.max(kept, inside(x[i], box_lo[b] - pad, box_hi[b] + pad))
+                found = 1 - kept
             for cz in range(c_lo[2], c_hi[2] + 1):
                 dz = gap(xc[2], lo[2] + cz * cell, cell)
                 for cy in range(c_lo[1], c_hi[1] + 1):

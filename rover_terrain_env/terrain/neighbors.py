@@ -50,7 +50,7 @@ class NeighborSearch:
         self.scanner = Scanner()
         self.box_lo = host_array(ti.math.vec3, (1,))
         self.box_hi = host_array(ti.math.vec3, (1,))
-        self._built: tuple[ti.math.vec3, ti.math.ivec3] | None = None  # last rebuild's grid
+        self._built: tuple | None = None  # last rebuild's grid, boxes and wall reach
         self._missing = host_array(ti.i32, (1,))
 
     def _set_boxes(self, boxes: np.ndarray) -> int:
@@ -132,7 +132,7 @@ class NeighborSearch:
             work.xr,
             work.rec,
         )
-        self._built = (lo, dims)
+        self._built = (lo, dims, nbox, 0 if boxes is None else 1, min(margin, self.radius))
         radius2 = self.radius**2
         args = (lo, self.cell, dims, self.counts, radius2, work.nbr_start)
 
@@ -174,12 +174,12 @@ class NeighborSearch:
         same arguments; ``work.x`` must hold this step's marker positions)."""
         if self._built is None:
             raise RuntimeError("missing_pairs needs the grid of a rebuild")
-        lo, dims = self._built
+        lo, dims, nbox, use_boxes, wall_reach = self._built
         write(self._missing, np.zeros(1, np.int32))
         count_missing_pairs(
             work.x, work.xr, work.v, work.typ, work.act, n_work, lo, self.cell, dims,
             self.counts, support, self.radius, dt, floor, soil_moved, markers_moved,
-            self._missing,
+            self.box_lo, self.box_hi, nbox, use_boxes, wall_reach - support, self._missing,
         )  # fmt: skip
         return int(read(self._missing)[0])
 

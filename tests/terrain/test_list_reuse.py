@@ -152,3 +152,25 @@ def test_reused_lists_match_brute_force_while_a_body_ploughs():
                 found += int(not verdict)
         terrain.step()
     assert saved > 0 and found > 0
+
+
+@pytest.mark.parametrize("shift, expected", [((0.0, 0.0, 0.12), True), ((0.06, 0.0, 0.12), False)])
+def test_soil_leaving_its_active_box_forces_a_rebuild(shift, expected):
+    """With an active box (0.4 m) round the sphere, a surface particle near the box's +x face
+    (far from the walls and the sphere) is thrown 0.12 m up: still in its box, it meets
+    nothing and the lists stay (brute force agrees); thrown out of the box beyond the wall
+    reach of the extended set, it could meet walls and soil the grid does not hold, so the
+    check asks for a rebuild."""
+    terrain, _ = _buried_sphere()
+    terrain.set_active_domain((0.4, 0.4, 0.4))
+    terrain.step()  # lists over the box's extended set
+    work, n = terrain._work, terrain._n_work
+    x = work.x.to_numpy()[:n].astype(np.float64)
+    typ, act = work.typ.to_numpy()[:n], work.act.to_numpy()[:n]
+    top = (typ == SOIL) & (act == 1) & (x[:, 2] > x[typ == SOIL, 2].max() - 0.01)
+    face = np.nonzero(top & (x[:, 0] > 0.55) & (np.abs(x[:, 1] - 0.2) < 0.05))[0]
+    i = int(face[np.argmax(x[face, 0])])
+    _moved_soil(terrain, i, x[i] + np.array(shift))
+    if expected:
+        assert _truth(terrain) is True
+    assert terrain._pairs_within_skin() is expected
