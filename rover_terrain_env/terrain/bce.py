@@ -19,7 +19,7 @@ from collections.abc import Callable
 import taichi as ti
 
 from rover_terrain_env.terrain import params as par
-from rover_terrain_env.terrain.grid import list_end, tighten_list
+from rover_terrain_env.terrain.grid import visited_end
 from rover_terrain_env.terrain.kernels import kernel_value
 from rover_terrain_env.terrain.records import R16, density, make_record, position, stress, velocity
 from rover_terrain_env.terrain.state import B1, BODY, ESCAPED, F1, I1, SOIL, V3, vec6
@@ -59,9 +59,9 @@ def extrapolate_bce(kind: int) -> Callable[..., None]:
             if t != SOIL and t != ESCAPED:
                 xi = position(rec[i])
                 begin = nbr_start[i]
-                end = list_end(i, nbr_stop, nbr_end, moved, reach)
-                if tight2 > 0.0:
-                    end = tighten_list(i, xi, rec, nbr, begin, nbr_stop[i], tight2, nbr_end)
+                end = visited_end(
+                    i, xi, rec, nbr, nbr_start, nbr_stop, nbr_end, moved, reach, tight2
+                )
                 w_sum = 0.0
                 v_sum = ti.math.vec3(0.0)
                 s_sum = vec6(0.0)

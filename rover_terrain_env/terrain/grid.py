@@ -438,3 +438,28 @@ def tighten_list(
             front += 1
     nbr_end[i] = front
     return front
+
+
+@ti.func
+def visited_end(
+    i: ti.i32,
+    xi: ti.math.vec3,
+    rec: ti.template(),
+    nbr: ti.template(),
+    nbr_start: ti.template(),
+    nbr_stop: ti.template(),
+    nbr_end: ti.template(),
+    moved: ti.template(),
+    reach: ti.f32,
+    tight2: ti.f32,
+) -> ti.i32:
+    """End of the part of i's list (at ``xi`` [m]) that a pass sums over from
+    ``nbr_start[i]``: with ``tight2`` > 0 [m^2] (stage 1 between rebuilds) the list is first
+    tightened to that squared radius (:func:`tighten_list`) and its new front is used, else
+    :func:`list_end` decides."""
+    end = 0
+    if tight2 > 0.0:
+        end = tighten_list(i, xi, rec, nbr, nbr_start[i], nbr_stop[i], tight2, nbr_end)
+    else:
+        end = list_end(i, nbr_stop, nbr_end, moved, reach)
+    return end

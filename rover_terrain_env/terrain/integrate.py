@@ -12,7 +12,7 @@ import taichi as ti
 
 from rover_terrain_env.terrain import params as par
 from rover_terrain_env.terrain.forces import marker_acceleration, soil_rhs
-from rover_terrain_env.terrain.grid import list_end, tighten_list
+from rover_terrain_env.terrain.grid import list_end, visited_end
 from rover_terrain_env.terrain.records import R16, position
 from rover_terrain_env.terrain.records import kind as kind_of
 from rover_terrain_env.terrain.rheology import return_map
@@ -180,12 +180,10 @@ def rk2_stage(first: int, codes: tuple) -> Callable[..., None]:
             ri = rec[i]
             t = kind_of(ri)
             begin = nbr_start[i]
-            end = list_end(i, nbr_stop, nbr_end, moved, reach)
             if t == SOIL and act[i] == 1:
-                if tight2 > 0.0:
-                    end = tighten_list(
-                        i, position(ri), rec, nbr, begin, nbr_stop[i], tight2, nbr_end
-                    )
+                end = visited_end(
+                    i, position(ri), rec, nbr, nbr_start, nbr_stop, nbr_end, moved, reach, tight2
+                )
                 a, dsig, drho, shift, surface = soil_rhs(
                     ri, rec, nbr, begin, end, dt_min, prm,
                     kind, bilateral, shifting, free_surface, uniform, variable_dt,
@@ -199,6 +197,7 @@ def rk2_stage(first: int, codes: tuple) -> Callable[..., None]:
                         check_particle(i, x, v, typ, src, xr, lo, hi, limit, counts)
             elif ti.static(first == 0):  # noqa: SIM102 (compile-time branch)
                 if t == BODY:
+                    end = list_end(i, nbr_stop, nbr_end, moved, reach)
                     acc[i] = marker_acceleration(
                         ri, rec, nbr, begin, end, prm, kind, bilateral, uniform
                     )

@@ -4,6 +4,7 @@ See :mod:`rover_terrain_env.terrain.grid` for the kernels and the algorithm.
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import taichi as ti
@@ -18,6 +19,18 @@ GRID_PAD_CELLS = 2  # empty cells around the particles' bounding box [-]
 GRID_TOP_PAD = 0.3  # extra grid height above the soil for bodies [m]
 _REACH_PAD = 1e-4  # [m]: >> the float32 spacing of coordinates below 100 m (7.6e-6 m)
 PAIRS_PER_PARTICLE = 16  # first guess of the mean list length [-]; grown to 1.02 x the need
+
+
+class BuiltGrid(NamedTuple):
+    """What the list check needs of the last rebuild: its grid (corner [m], cells per axis),
+    its active boxes (count; 0/1 whether boxes were used) and the wall reach of its extended
+    set [m]."""
+
+    lo: ti.math.vec3
+    dims: ti.math.ivec3
+    nbox: int
+    use_boxes: int
+    wall_reach: float
 
 
 class NeighborSearch:
@@ -50,7 +63,7 @@ class NeighborSearch:
         self.scanner = Scanner()
         self.box_lo = host_array(ti.math.vec3, (1,))
         self.box_hi = host_array(ti.math.vec3, (1,))
-        self._built: tuple | None = None  # last rebuild's grid, boxes and wall reach
+        self._built: BuiltGrid | None = None
         self._missing = host_array(ti.i32, (1,))
 
     def _set_boxes(self, boxes: np.ndarray) -> int:
@@ -84,6 +97,7 @@ class NeighborSearch:
         """
         nbox = self._set_boxes(boxes) if boxes is not None else 0
         reach_lo, reach_hi = _reach_of(boxes, margin)
+        use_boxes, wall_reach = (0 if boxes is None else 1), min(margin, self.radius)
         lo, dims = self._grid_over(reach_lo, reach_hi) if nbox else (self.lo, self.dims)
         num_cells = int(np.prod(dims))
         lo, dims = ti.math.vec3(*lo), ti.math.ivec3(*(int(d) for d in dims))
@@ -101,9 +115,9 @@ class NeighborSearch:
             self.box_lo,
             self.box_hi,
             nbox,
-            0 if boxes is None else 1,
+            use_boxes,
             margin,
-            min(margin, self.radius),
+            wall_reach,
             ti.math.vec3(*reach_lo),
             ti.math.vec3(*reach_hi),
             self.counts,
@@ -132,7 +146,7 @@ class NeighborSearch:
             work.xr,
             work.rec,
         )
-        self._built = (lo, dims, nbox, 0 if boxes is None else 1, min(margin, self.radius))
+        self._built = BuiltGrid(lo, dims, nbox, use_boxes, wall_reach)
         radius2 = self.radius**2
         args = (lo, self.cell, dims, self.counts, radius2, work.nbr_start)
 
@@ -174,12 +188,13 @@ class NeighborSearch:
         same arguments; ``work.x`` must hold this step's marker positions)."""
         if self._built is None:
             raise RuntimeError("missing_pairs needs the grid of a rebuild")
-        lo, dims, nbox, use_boxes, wall_reach = self._built
+        built = self._built
         write(self._missing, np.zeros(1, np.int32))
         count_missing_pairs(
-            work.x, work.xr, work.v, work.typ, work.act, n_work, lo, self.cell, dims,
-            self.counts, support, self.radius, dt, floor, soil_moved, markers_moved,
-            self.box_lo, self.box_hi, nbox, use_boxes, wall_reach - support, self._missing,
+            work.x, work.xr, work.v, work.typ, work.act, n_work, built.lo, self.cell,
+            built.dims, self.counts, support, self.radius, dt, floor, soil_moved,
+            markers_moved, self.box_lo, self.box_hi, built.nbox, built.use_boxes,
+            built.wall_reach - support, self._missing,
         )  # fmt: skip
         return int(read(self._missing)[0])
 
