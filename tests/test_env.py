@@ -356,6 +356,18 @@ def test_path_randomization_draws_a_new_sine_each_reset_reproducibly():
         make(path_randomization={"length": (1.0, 2.0)})
 
 
+def test_every_step_lasts_exactly_the_control_period():
+    """0.01 s steps at a spacing whose CFL step does not divide 0.01 s: each step still
+    advances the episode by 0.01 s, not by the next whole number of exchanges."""
+    env = make(control_period=0.01, max_episode_time=0.1)
+    _, info = env.reset(seed=0)
+    times = [info["time"]]
+    for _ in range(4):
+        _, _, _, _, info = env.step(env.action_space.sample() * 0.0)
+        times.append(info["time"])
+    np.testing.assert_allclose(np.diff(times), 0.01, rtol=0, atol=1e-12)
+
+
 def test_every_step_applies_its_action_at_any_control_period():
     """With a 5 ms control period each step's action is the command of that step."""
     env = make(control="steer", control_period=0.005)

@@ -13,6 +13,7 @@ import pytest
 from rover_terrain_env import evaluate
 from rover_terrain_env.cosim import CouplingSettings, rotate_quaternion
 from rover_terrain_env.episode import RoverEpisode, run_episode
+from rover_terrain_env.episode.rover import aligned_time_step
 from rover_terrain_env.inputs import ResolutionWarning, resolution_warning
 from rover_terrain_env.metrics import OBJECTIVE_PRESETS, ObjectiveWeights, composite
 from rover_terrain_env.validation import ParameterError
@@ -262,11 +263,11 @@ def test_a_timeout_is_scored_with_the_time_term_at_the_limit():
     assert all(value is not None for value in d["objective_terms"].values())
 
 
-def test_the_pids_step_over_the_real_time_between_control_updates(monkeypatch):
-    """Control updates fall on the first meta-step boundary at or past each 7 ms mark, so
-    their intervals are whole meta-steps that alternate around 7 ms. The follower must get
-    each real interval, and the steering PID's integral must be the trapezoid rule over the
-    real update times (I = sum 1/2 (e_k + e_k-1) dt_k from e = 0 at the end of the hold)."""
+def test_control_updates_fall_exactly_on_the_control_period(monkeypatch):
+    """The SPH step is shortened so that a 7 ms control period holds a whole number of
+    exchanges: the follower runs every 7 ms exactly (not on the next meta-step boundary
+    past each mark), and the steering PID's integral is the trapezoid rule over those
+    instants (I = sum 1/2 (e_k + e_k-1) dt from e = 0 at the end of the hold)."""
     ep = RoverEpisode(
         "pull",
         SPACING,
@@ -276,6 +277,11 @@ def test_the_pids_step_over_the_real_time_between_control_updates(monkeypatch):
         control_period=0.007,
     )
     ep.reset(pid={"kp": 5.0, "ki": 1.0, "kd": 0.0})
+    stable = (
+        ep.terrain.settings.cfl_factor
+        * ep.terrain.h
+        / ep.soil.wave_speed(ep.terrain.settings.bulk_rate)
+    )
     follower, calls = ep.follower, []
     advance = follower.advance
 
@@ -287,15 +293,26 @@ def test_the_pids_step_over_the_real_time_between_control_updates(monkeypatch):
     monkeypatch.setattr(follower, "advance", spy)
     ep.advance(0.35)
     times, dts, errors = (np.array(column) for column in zip(*calls, strict=True))
-    step = ep.coupler.meta_step
-    assert 0.007 / step % 1.0 > 0.05  # the period is not a whole number of meta-steps
-    np.testing.assert_allclose(dts[1:], np.diff(times), rtol=0, atol=1e-12)
-    assert np.ptp(dts[1:]) == pytest.approx(step, rel=1e-6)  # n or n + 1 meta-steps
+    assert 0.007 / (stable * ep.coupling.exchange_interval) % 1.0 > 0.05  # CFL steps misfit
+    assert ep.terrain.dt <= stable
+    np.testing.assert_allclose(times, 0.007 * np.arange(len(times)), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(dts, 0.007, rtol=0, atol=1e-12)
     running = times >= 0.2  # the PIDs advance after the 0.2 s hold
     e, dt = errors[running], dts[running]
     expected = np.sum(0.5 * (e + np.concatenate([[0.0], e[:-1]])) * dt)
     assert follower.steering_pid.integral == pytest.approx(expected, rel=1e-12)
     assert abs(expected) > 1e-9
+
+
+@pytest.mark.parametrize(
+    ("stable", "period", "interval", "expected"),
+    [(0.0026, 0.01, 1, 0.0025), (0.0025, 0.01, 1, 0.0025), (0.003, 0.01, 2, 0.0025)],
+)
+def test_aligned_time_step_is_the_longest_that_divides_the_period(
+    stable, period, interval, expected
+):
+    step = aligned_time_step(stable, period, interval)
+    assert step == pytest.approx(expected, rel=1e-12) and step <= stable
 
 
 def test_resolution_rule_names_the_unresolved_features():

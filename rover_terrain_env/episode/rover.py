@@ -104,6 +104,14 @@ ROVER_NEIGHBOR_SKIN = 0.3
 ROVER_CFL = 0.6
 
 
+def aligned_time_step(stable_dt: float, control_period: float, exchange_interval: int) -> float:
+    """The longest SPH step [s] up to ``stable_dt`` whose coupling exchanges (of
+    ``exchange_interval`` steps each) fit a whole number of times into ``control_period`` [s],
+    so that every control instant falls exactly on an exchange."""
+    exchanges = math.ceil(control_period / (stable_dt * exchange_interval))
+    return min(stable_dt, control_period / (exchanges * exchange_interval))
+
+
 @dataclasses.dataclass(frozen=True)
 class EpisodeState:
     """A saved moment of a :class:`RoverEpisode` (:meth:`RoverEpisode.save_state`).
@@ -276,6 +284,9 @@ class RoverEpisode:
             settings=settings,
         )
         self.scenario.build_terrain(terrain)
+        terrain.shorten_time_step(
+            aligned_time_step(terrain.dt, self.control_period, self.coupling.exchange_interval)
+        )
         # coarse spacings have long SPH steps: subdivide them for the multibody
         substeps = math.ceil(terrain.dt / MAX_TIMESTEP_S)
         if substeps > self.coupling.vehicle_substeps:

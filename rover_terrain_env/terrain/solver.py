@@ -594,6 +594,13 @@ class CRMTerrain:
             self.time,
         )
 
+    def shorten_time_step(self, dt: float) -> None:
+        """Take fixed steps of ``dt`` [s] from now on, at most the current fixed step (the
+        stability bound of the CFL rule or ``settings.time_step``): a driver whose exchanges
+        must land on exact instants shortens the step, never lengthens it."""
+        self._fixed_dt = check_range("dt", dt, 0.0, self._fixed_dt, lo_open=True, unit="s")
+        self.dt = self._fixed_dt
+
     def settle(self, duration: float, damping: float = 0.0, progress: bool = False) -> int:
         """Step with every particle active for ``duration`` [s]; returns the steps taken.
 

@@ -9,6 +9,7 @@ import pytest
 from terrain_setups import BED_HI, SPACING, make_bed
 
 from rover_terrain_env.terrain import CRMTerrain, TerrainDivergenceError
+from rover_terrain_env.validation import ParameterError
 
 
 def test_builders_place_particles_on_the_lattice():
@@ -117,3 +118,12 @@ def test_time_step_rules(settled_bed):
     assert all(0.0 < dt <= fixed.dt for dt in steps)
     assert np.allclose(steps, 0.75 * fixed.dt, rtol=0.05)
     assert np.abs(terrain.velocities()).max() < 0.05
+
+
+def test_the_time_step_can_be_shortened_never_lengthened():
+    terrain = CRMTerrain(spacing=SPACING, arch="cpu")
+    stable = terrain.dt
+    terrain.shorten_time_step(0.9 * stable)
+    assert terrain.dt == pytest.approx(0.9 * stable)
+    with pytest.raises(ParameterError, match="dt"):
+        terrain.shorten_time_step(stable)
