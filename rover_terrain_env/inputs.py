@@ -43,6 +43,22 @@ def as_wheel(wheel: WheelDesign | Mapping[str, float] | None) -> WheelDesign:
     )
 
 
+def as_study_wheel(
+    wheel: WheelDesign | Mapping[str, float] | None, base: Mapping[str, float] | None = None
+) -> WheelDesign:
+    """A ``WheelDesign`` inside the study box (``vehicle.STUDY_BOUNDS``) from a design, a dict
+    of some of the five variables (missing keys from ``base``, else the default wheel) or
+    None. A value outside the box is reported with the box's range (``wheel.n_g=100``: [2,
+    16]) before the design is built, so never with a geometric limit only such a wheel
+    reaches."""
+    from rover_terrain_env.vehicle.wheel import check_study_values
+
+    if isinstance(wheel, Mapping):
+        check_study_values(wheel)
+        wheel = {**(base or {}), **wheel}
+    return as_wheel(wheel).check_study_bounds()
+
+
 def as_pid(pid: PIDGains | Mapping[str, float] | None, default: PIDGains) -> PIDGains:
     """``PIDGains`` from gains, a dict (missing keys from ``default``) or None (``default``)."""
     if pid is None:
@@ -54,18 +70,38 @@ def as_pid(pid: PIDGains | Mapping[str, float] | None, default: PIDGains) -> PID
     raise ParameterError(f"pid={pid!r} must be PIDGains or a dict of kp, ki, kd")
 
 
-def as_soil(soil: Soil | Mapping[str, float] | None) -> Soil:
-    """A terrain ``Soil``: the given one, or the paper's soil updated by the dict ``soil``."""
+def as_soil(
+    soil: Soil | Mapping[str, float] | None,
+    base: Mapping[str, float] | None = None,
+    name: str = "soil",
+) -> Soil:
+    """A terrain ``Soil``: the given one, or the paper's soil updated by ``base`` and then by
+    the dict ``soil``.
+
+    The soil needs mu_2 >= mu_s; when only ``mu_s`` is given and it exceeds the mu_2 it
+    inherits, the error names ``<name>.mu_s`` and its range [0, mu_2] (not ``mu_2``, which the
+    user never set).
+    """
     from rover_terrain_env.terrain import Soil
 
     if isinstance(soil, Soil):
         return soil
-    values = dict(PAPER_SOIL)
-    if soil is not None:
-        if not isinstance(soil, Mapping):
-            raise ParameterError(f"soil={soil!r} must be a dict of soil parameters")
-        values.update(soil)
-    return Soil.from_dict(values)
+    if soil is not None and not isinstance(soil, Mapping):
+        raise ParameterError(f"{name}={soil!r} must be a dict of soil parameters")
+    given = dict(soil or {})
+    values = {**PAPER_SOIL, **(base or {}), **given}
+    try:
+        return Soil.from_dict(values)
+    except ParameterError:
+        mu_s, mu_2 = values.get("mu_s"), values.get("mu_2")
+        only_mu_s = "mu_s" in given and "mu_2" not in given
+        numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (mu_s, mu_2))
+        if only_mu_s and numbers and 0.0 <= mu_2 < mu_s:
+            raise ParameterError(
+                f"{name}.mu_s={given['mu_s']!r} is out of range; allowed range "
+                f"[0, mu_2={mu_2:g}] (mu_2 >= mu_s; give mu_2 too to go higher)"
+            ) from None
+        raise
 
 
 class ResolutionWarning(UserWarning):

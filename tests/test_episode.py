@@ -14,6 +14,7 @@ from rover_terrain_env import evaluate
 from rover_terrain_env.cosim import CouplingSettings, rotate_quaternion
 from rover_terrain_env.episode import RoverEpisode, run_episode
 from rover_terrain_env.episode.rover import aligned_time_step
+from rover_terrain_env.fidelity import resolve_spacing
 from rover_terrain_env.inputs import ResolutionWarning, resolution_warning
 from rover_terrain_env.metrics import OBJECTIVE_PRESETS, ObjectiveWeights, composite
 from rover_terrain_env.validation import ParameterError
@@ -227,6 +228,19 @@ def test_bad_input_raises_parameter_error():
         evaluate({"r_o": 0.5}, scenario="pull", spacing=SPACING, arch="cpu")
     with pytest.raises(ParameterError, match="spacing"):
         RoverEpisode("pull", spacing=0.5)
+
+
+def test_bad_values_are_named_with_the_range_the_user_can_act_on():
+    """A wheel dict outside the study box gets the box's range (not the geometric limit that
+    only a wheel outside it reaches); mu_s alone above mu_2 names mu_s; presets are spacings."""
+    episode = RoverEpisode("pull", SPACING, "cpu")
+    with pytest.raises(
+        ParameterError, match=r"wheel\.n_g=100 is out of range; allowed range \[2, 16\]"
+    ):
+        episode.design_from_options({"n_g": 100})
+    with pytest.raises(ParameterError, match=r"soil\.mu_s=0\.8 .* allowed range \[0, mu_2=0\.6\]"):
+        evaluate(None, scenario="pull", spacing=SPACING, arch="cpu", soil={"mu_s": 0.8})
+    assert RoverEpisode("pull", "coarse", "cpu").spacing == resolve_spacing("coarse")
 
 
 @pytest.mark.parametrize(

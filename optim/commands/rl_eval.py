@@ -35,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--wheel",
         default=None,
-        help="wheel r_o=..,w_r=..,g_r=..,n_g=..,alpha_g=.. (default: the policy's)",
+        help="wheel r_o=..,w_r=..,g_r=..,n_g=..,alpha_g=.. (missing keys: the policy's)",
     )
     parser.add_argument(
         "--episodes", type=int, default=5, help="episodes per controller (default: 5)"
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from optim.rl.train import TrainedPolicy, held_out_seeds, run_directory
     from rover_terrain_env.fidelity import resolve_spacing
-    from rover_terrain_env.vehicle import WheelDesign
+    from rover_terrain_env.inputs import as_study_wheel
 
     scenario = check_choice("--scenario", args.scenario, RL_SCENARIOS)
     out = check_writable(
@@ -120,8 +120,8 @@ def run(args: argparse.Namespace) -> int:
     seeds = held_out_seeds(args.episodes, start=args.seed_start)
     wheel = None
     if args.wheel is not None:
-        design = WheelDesign.from_dict(parse_key_values("--wheel", args.wheel))
-        wheel = design.check_study_bounds().to_dict()
+        wheel = parse_key_values("--wheel", args.wheel)
+        as_study_wheel(wheel)
     if args.path_seed is not None:
         check_int_range("--path-seed", args.path_seed, 0, 2**31 - 1)
     gains = _baseline_gains(args)

@@ -104,7 +104,7 @@ def compare(
         policy: the trained policy (its run's Args give control mode, control period, gains).
         scenario: one of ``RL_SCENARIOS`` (the registry's steering tasks).
         seeds: env reset seeds (use :func:`optim.rl.train.held_out_seeds` for held-out ones).
-        wheel: wheel design keys (default: the policy's training wheel).
+        wheel: wheel design keys, over the policy's training wheel.
         pid: PID gains of the baseline (default: 5.5 / 0 / 1); the policy keeps its own.
         spacing: particle spacing [m] (default: the training fidelity).
         max_episode_time: time limit [s] (default: the policy's, else the scenario's).
@@ -141,7 +141,7 @@ def compare(
         kwargs["scenario_overrides"] = {"amplitude": amplitude}
     rl_options = train.design_options()
     if wheel is not None:
-        rl_options["wheel"] = dict(wheel)
+        rl_options["wheel"] = {**rl_options.get("wheel", {}), **wheel}
     pid_options = {**rl_options, "pid": PIDGains.from_dict(pid or {}).to_dict()}
     rl_env = gym.make(ENV_ID, **kwargs)
     pid_env = rl_env if train.control == "pid" else gym.make(ENV_ID, **{**kwargs, "control": "pid"})

@@ -177,8 +177,8 @@ def train(args: Args, callbacks: Sequence[Any] = ()) -> TrainResult:
     from stable_baselines3.common.vec_env import VecNormalize
 
     from rover_terrain_env.control import PIDGains
+    from rover_terrain_env.inputs import as_study_wheel
     from rover_terrain_env.scenarios import get_scenario
-    from rover_terrain_env.vehicle import WheelDesign
 
     if args.resume is not None:
         run_dir = Path(args.resume)
@@ -194,7 +194,7 @@ def train(args: Args, callbacks: Sequence[Any] = ()) -> TrainResult:
     if args.sine_amplitude is not None:
         get_scenario("sine", {"amplitude": max(args.sine_amplitude)})
     if "wheel" in design:
-        WheelDesign.from_dict(design["wheel"]).check_study_bounds()
+        as_study_wheel(design["wheel"])
     PIDGains.from_dict(design.get("pid", {}))
     run_dir.mkdir(parents=True, exist_ok=checkpoint is not None)
     saved_args = replace(args, resume=None).to_json_dict()

@@ -42,7 +42,7 @@ class PIDGains:
         if not isinstance(values, Mapping):
             raise ParameterError(f"{prefix}={values!r} must be a mapping with keys kp, ki, kd")
         check_known_keys(prefix, values, ("kp", "ki", "kd"))
-        return cls(**{key: float(value) for key, value in values.items()})
+        return cls(**values)
 
     def to_dict(self) -> dict[str, float]:
         """Return ``{"kp":..,"ki":..,"kd":..}`` (floats)."""

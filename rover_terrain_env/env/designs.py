@@ -43,15 +43,13 @@ def check_design(
             and with friction randomized ``mu_s`` and ``mu_2`` must be given together.
     """
     from rover_terrain_env.control import PIDGains
-    from rover_terrain_env.inputs import as_wheel
-    from rover_terrain_env.vehicle.wheel import check_study_values
+    from rover_terrain_env.inputs import as_study_wheel
 
     check_known_keys(name, design, OPTION_KEYS)
     checked: dict[str, dict[str, float]] = {}
     if design.get("wheel") is not None:
         wheel = check_numbers("wheel", design["wheel"])
-        check_study_values(wheel)
-        as_wheel(wheel).check_study_bounds()
+        as_study_wheel(wheel)
         checked["wheel"] = wheel
     if design.get("pid") is not None:
         pid = check_numbers("pid", design["pid"])
@@ -83,26 +81,12 @@ def check_numbers(name: str, values: Mapping[str, Any]) -> dict[str, float]:
 def check_soil_values(
     name: str, values: Mapping[str, Any], base: Mapping[str, float] | None = None
 ) -> dict[str, float]:
-    """Check soil parameters given on top of ``base`` (both on top of the paper's soil);
-    returns a copy of the given values.
-
-    The soil needs mu_2 >= mu_s; the message names the coefficient the user gave: with only
-    ``mu_s`` given above the base's mu_2, ``soil.mu_s`` and its range [0, mu_2].
-    """
-    from rover_terrain_env.inputs import PAPER_SOIL, as_soil
+    """Check soil parameters given on top of ``base`` (both on top of the paper's soil, with
+    :func:`~rover_terrain_env.inputs.as_soil`'s messages); returns a copy of the given values."""
+    from rover_terrain_env.inputs import as_soil
 
     given = check_numbers(name, values)
-    merged = {**PAPER_SOIL, **(base or {}), **given}
-    try:
-        as_soil(merged)
-    except ParameterError:
-        only_mu_s = "mu_s" in given and "mu_2" not in given
-        if only_mu_s and 0.0 <= merged["mu_2"] < merged["mu_s"]:
-            raise ParameterError(
-                f"{name}.mu_s={values['mu_s']!r} is out of range; allowed range "
-                f"[0, mu_2={merged['mu_2']:g}] (mu_2 >= mu_s; give mu_2 too to go higher)"
-            ) from None
-        raise
+    as_soil(given, base, name)
     return given
 
 

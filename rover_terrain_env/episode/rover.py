@@ -31,7 +31,7 @@ import numpy as np
 from rover_terrain_env.control import DriverCommand, PathFollower, PIDGains
 from rover_terrain_env.cosim import Coupler, CouplingSettings, CouplingTimers
 from rover_terrain_env.fidelity import resolve_spacing
-from rover_terrain_env.inputs import as_pid, as_soil, as_wheel, warn_if_unresolved
+from rover_terrain_env.inputs import as_pid, as_soil, as_study_wheel, warn_if_unresolved
 from rover_terrain_env.metrics import (
     SCORED_STATUSES,
     EpisodeMetrics,
@@ -409,10 +409,9 @@ class RoverEpisode:
         pid: PIDGains | Mapping[str, float] | None = None,
     ) -> tuple[WheelDesign, PIDGains]:
         """Validated (``WheelDesign``, ``PIDGains``) from designs, dicts (missing keys take the
-        defaults) or None; raises ``ParameterError`` naming the bad key and its range."""
-        design = as_wheel(wheel)
-        design.check_study_bounds()
-        return design, as_pid(pid, self.scenario.default_pid)
+        defaults) or None; raises ``ParameterError`` naming the bad key and its range (the
+        study box's range for a variable given as a number outside it)."""
+        return as_study_wheel(wheel), as_pid(pid, self.scenario.default_pid)
 
     @property
     def done(self) -> bool:

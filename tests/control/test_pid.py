@@ -67,5 +67,9 @@ def test_gains_validation_and_dicts():
         PIDGains(kp=-1.0)
     with pytest.raises(ParameterError, match="kq"):
         PIDGains.from_dict({"kq": 1.0})
+    with pytest.raises(ParameterError, match=r"pid\.kp='5' is a string"):
+        PIDGains.from_dict({"kp": "5"})
+    with pytest.raises(ParameterError, match=r"pid\.kd=True is a boolean"):
+        PIDGains.from_dict({"kd": True})
     with pytest.raises(ParameterError, match="dt"):
         PID(PIDGains()).step(1.0, 0.0)

@@ -80,7 +80,7 @@ def test_options_parse_into_typed_args():
         (["rl-train", "--gamma", "2"], "gamma"),
         (["rl-train", "--wheel", "r_o"], "wheel"),
         (["rl-train", "--wheel", "r_o=0.3,w_r=1,g_r=0.1,n_g=8,alpha_g=90"], "wheel.r_o"),
-        (["rl-train", "--wheel", "r_o=0.1"], "wheel"),
+        (["rl-train", "--wheel", "r_o=0.2"], "wheel.r_o=0.2 is out of range; allowed range [0.05"),
         (["rl-train", "--sine-amplitude", "0.1", "5"], "amplitude"),
         (["rl-train", "--resume", "no_such_run"], "no_such_run"),
         (
@@ -94,6 +94,7 @@ def test_options_parse_into_typed_args():
         (["rl-eval", "missing.zip", "--pid", "kp=-1"], "pid.kp"),
         (["rl-eval", "missing.zip", "--spacing", "1"], "spacing"),
         (["rl-eval", "missing.zip"], "missing.zip"),
+        (["rl-eval", "missing.zip", "--wheel", "r_o=0.1"], "missing.zip"),  # partial: accepted
     ],
 )
 def test_bad_input_exits_2_with_one_line(argv, named, capsys, tmp_path, monkeypatch):

@@ -42,6 +42,18 @@ def test_bad_input_raises_before_any_work(case, spacing, monkeypatch, tmp_path) 
         validate.run(args)
 
 
+def test_an_unwritable_output_folder_fails_before_any_case_runs(monkeypatch, tmp_path) -> None:
+    def no_work(*args):
+        raise AssertionError("a case ran")
+
+    monkeypatch.setattr(CASES["k0"].__class__, "runner", lambda self: no_work)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    args = argparse.Namespace(case="k0", spacing=None, out=blocker / "out")
+    with pytest.raises(ParameterError, match="--out"):
+        validate.run(args)
+
+
 def test_the_cli_turns_bad_input_into_exit_code_2(monkeypatch, capsys) -> None:
     from rover_terrain_env import cli
 

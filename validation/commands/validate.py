@@ -41,10 +41,12 @@ def format_table(results: list) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Check the request, run the cases, print the table; 0 if every case passed, else 1."""
+    from rover_terrain_env.validation import check_writable
     from validation.registry import resolve_case_spacing, resolve_cases
 
     cases = resolve_cases(args.case)
     spacing = None if args.spacing is None else resolve_case_spacing(args.spacing)
+    check_writable("--out", args.out, folder=True)
     results = []
     for case in cases:
         chosen = case.default_spacing if spacing is None else spacing
