@@ -35,6 +35,9 @@ WEIGHT_SUM_TOLERANCE = 1e-6
 #: and "timeout" (the time limit reached; its time term at the limit); every other status is
 #: a failure with J = NaN (docs/scenarios.md §8.2)
 SCORED_STATUSES: tuple[str, ...] = ("ok", "timeout")
+#: the status of an episode stopped early because a lower bound on its J already exceeded a
+#: threshold (``run_episode(prune_above=...)``): not a failure, not scored, J is censored
+PRUNED_STATUS = "pruned"
 
 
 def polyline_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:

@@ -60,6 +60,7 @@ class EpisodeResult:
     objective_preset: str = "paper"
     preset: str = "paper"
     resolution_warning: str | None = None
+    objective_bound: float | None = None
     formula_set: str = "chrono"
     terrain_settings: dict[str, Any] = field(default_factory=dict)
     soil: dict[str, float] = field(default_factory=dict)

@@ -258,6 +258,26 @@ def test_single_wheel_rejects_rover_only_options(option, named):
         evaluate(None, scenario="single-wheel", spacing=SPACING, arch="cpu", **option)
 
 
+def test_an_episode_whose_bound_passes_the_threshold_is_pruned(pull_episode):
+    """With prune_above below what the time term reaches, the episode stops early as
+    "pruned", J NaN, its bound recorded above the threshold and equal to w_s r_t at the
+    stopping time; the same design without a threshold runs on and is scored above it."""
+    weights = pull_episode.scenario.weights
+    full = run_episode(pull_episode, RESOLVED_AT_4CM, weights=weights)
+    assert full.ok
+    threshold = 0.5 * full.objective
+    pruned = run_episode(pull_episode, RESOLVED_AT_4CM, weights=weights, prune_above=threshold)
+    assert pruned.status == "pruned" and not pruned.ok and math.isnan(pruned.objective)
+    assert threshold < pruned.objective_bound < full.objective
+    assert pruned.objective_bound == pytest.approx(
+        weights.w_s * pull_episode.metrics.terms(pull_episode.time)["r_t"]
+    )
+    assert pull_episode.time < full.time_s
+    assert pruned.to_dict()["objective_bound"] == pruned.objective_bound
+    with pytest.raises(ParameterError, match="prune_above"):
+        evaluate(None, scenario="single-wheel", spacing=SPACING, arch="cpu", prune_above=1.0)
+
+
 def test_a_timeout_is_scored_with_the_time_term_at_the_limit():
     """The paper's code scored a run that missed the goal with a capped time: status stays
     "timeout", time_s is the limit T = 0.05 s and J = w_s 10 T / (L / 5 m/s), L = 0.2 m (the

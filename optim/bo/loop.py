@@ -37,11 +37,25 @@ Both paths use exact Cholesky algebra at any ``n`` with a cached predictive cova
 frozen hyperparameters during the acquisition (:func:`exact_cached_settings`): this changes no
 number, only how often the O(n^3) work is repeated.
 
-Failed evaluations (``J`` = NaN) follow ``failure_rule``: ``"worst"`` (default) adds them to the
-GP with the worst objective observed among successful trials, which discourages their region
-(a flipped or stuck rover is a bad design, and re-proposing it wastes a simulation) without the
-kernel-distorting jump of a large penalty such as the paper code's 500; ``"exclude"`` drops them,
-as the paper code did (Ax ``abandon_trial``), at the risk of re-sampling failing regions.
+Failures of the design (``J`` = NaN: flipped, stuck, ...) follow ``failure_rule``
+(docs/optimization.md §2):
+
+* ``"feasibility"`` (default): the objective GP sees only the scored trials; a second GP, on
+  the labels +1 (not failed) / -1 (failed) of every trial, is the feasibility model, and the
+  acquisition is weighted by the probability that a candidate does not fail: BoTorch's
+  constrained qLogNEI (the improvement of each MC sample times a smoothed indicator that the
+  sampled label is positive), and in the screening of raw starts LogEI + log P(label > 0).
+* ``"worst"``: failures enter the objective GP with the worst scored J, which discourages
+  their region without the kernel-distorting jump of a large penalty such as the paper
+  code's 500;
+* ``"exclude"``: failures are dropped, as the paper code did (Ax ``abandon_trial``), at the
+  risk of re-sampling failing regions.
+
+Censored observations (pruned trials: ``J`` > bound, docs/scenarios.md §8.3) enter the
+objective GP with the mean of the GP's predictive distribution of J truncated to J > bound,
+the GP conditioned on the uncensored data with the current hyperparameters (one imputation
+step; the hyperparameters are fitted on uncensored data only). They count as not failed for
+the feasibility model.
 """
 
 from __future__ import annotations
@@ -54,7 +68,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FAILURE_RULES = ("worst", "exclude")
+FAILURE_RULES = ("feasibility", "worst", "exclude")
 #: below this many observations the GP algebra runs on one torch thread
 SMALL_N = 300
 
@@ -73,7 +87,7 @@ class BOSettings:
     mc_samples: int = 128
     maxiter: int = 30
     fit_maxiter: int = 200
-    failure_rule: str = "worst"
+    failure_rule: str = "feasibility"
 
     @classmethod
     def full_refit(cls, **overrides: object) -> BOSettings:
@@ -114,19 +128,57 @@ class Suggestion:
 
 
 def training_data(
-    X: np.ndarray, J: np.ndarray, failure_rule: str = "worst"
-) -> tuple[np.ndarray, np.ndarray]:
-    """Apply the failure rule: ``n x d`` designs and ``(n,)`` objectives (NaN = failed).
+    X: np.ndarray,
+    J: np.ndarray,
+    failure_rule: str = "feasibility",
+    censored: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Apply the failure rule: ``n x d`` designs and ``(n,)`` objectives (NaN = failed;
+    where ``censored`` is True, a lower bound).
 
-    Returns the designs and objectives the GP trains on (failures imputed or dropped).
+    Returns the designs, objectives and censored mask the objective GP trains on: failures
+    imputed with the worst scored J ("worst") or dropped ("exclude", "feasibility").
     """
     X = np.asarray(X, dtype=float)
     J = np.asarray(J, dtype=float).reshape(-1)
+    censored = np.zeros(len(J), bool) if censored is None else np.asarray(censored, bool)
     ok = np.isfinite(J)
-    if failure_rule == "exclude" or not ok.any():
-        return X[ok], J[ok]
-    imputed = np.where(ok, J, J[ok].max())
-    return X, imputed
+    scored = ok & ~censored
+    if failure_rule != "worst" or not scored.any():
+        return X[ok], J[ok], censored[ok]
+    imputed = np.where(ok, J, J[scored].max())
+    return X, imputed, censored
+
+
+def censored_mean(mean: np.ndarray, std: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    """E[J | J > bound] for J ~ N(mean, std^2), elementwise (at least ``bound``):
+    mean + std phi(a) / (1 - Phi(a)) with a = (bound - mean) / std."""
+    from scipy.special import log_ndtr
+    from scipy.stats import norm
+
+    std = np.maximum(std, 1e-12)
+    a = (bound - mean) / std
+    return np.maximum(mean + std * np.exp(norm.logpdf(a) - log_ndtr(-a)), bound)
+
+
+def _tensors(X: np.ndarray, J: np.ndarray):
+    """Float64 ``n x d`` inputs and ``n x 1`` targets -J (the GP maximizes)."""
+    import torch
+
+    train_X = torch.as_tensor(np.asarray(X, float), dtype=torch.float64)
+    return train_X, -torch.as_tensor(np.asarray(J, float), dtype=torch.float64).reshape(-1, 1)
+
+
+def feasibility_probability(model, X: np.ndarray) -> np.ndarray:
+    """P(label > 0) = Phi(mu / sigma) of a feasibility GP at ``m x d`` points: the chance
+    that a design does not fail."""
+    import torch
+
+    with torch.no_grad():
+        posterior = model.posterior(torch.as_tensor(np.asarray(X, float), dtype=torch.float64))
+    mean = posterior.mean.reshape(-1)
+    std = posterior.variance.clamp_min(1e-12).sqrt().reshape(-1)
+    return torch.special.ndtr(mean / std).numpy()
 
 
 def build_model(train_X, train_Y):
@@ -232,6 +284,9 @@ class CandidateGenerator:
         self.seed = int(seed)
         self._hyper: dict | None = None
         self._n_fit = 0
+        self._feasibility_hyper: dict | None = None
+        #: the feasibility GP of the last :meth:`suggest` (None when it had no failures)
+        self.feasibility = None
 
     def needs_refit(self, n: int) -> bool:
         """Whether the fast path refits hyperparameters at ``n`` observations."""
@@ -242,39 +297,88 @@ class CandidateGenerator:
         return grown >= min(s.refit_every, max(1, math.ceil(s.refit_growth * self._n_fit)))
 
     def suggest(
-        self, X: np.ndarray, J: np.ndarray, pending: np.ndarray | None = None, q: int = 1
+        self,
+        X: np.ndarray,
+        J: np.ndarray,
+        pending: np.ndarray | None = None,
+        q: int = 1,
+        censored: np.ndarray | None = None,
     ) -> Suggestion:
         """Propose ``q`` new designs.
 
         Args:
             X: ``n x d`` evaluated designs in the unit cube.
-            J: ``(n,)`` their objectives (minimized); NaN for failed evaluations.
+            J: ``(n,)`` their objectives (minimized); NaN for failures of the design.
             pending: ``p x d`` designs being evaluated now (or None).
             q: number of candidates.
+            censored: ``(n,)`` True where ``J`` is only a lower bound (a pruned trial).
         """
         import torch
 
-        successes = int(np.isfinite(np.asarray(J, dtype=float)).sum())
-        if successes < 2:
-            raise ValueError(f"BO needs at least 2 successful observations, got {successes}")
-        Xt, Jt = training_data(X, J, self.settings.failure_rule)
+        J = np.asarray(J, dtype=float).reshape(-1)
+        censored = np.zeros(len(J), bool) if censored is None else np.asarray(censored, bool)
+        failed = ~np.isfinite(J)
+        scored = int((~failed & ~censored).sum())
+        if scored < 2:
+            raise ValueError(f"BO needs at least 2 scored observations, got {scored}")
+        Xt, Jt, ct = training_data(X, J, self.settings.failure_rule, censored)
         rng = np.random.default_rng([self.seed, len(Jt)])
         torch.manual_seed(int(rng.integers(2**31)))
-        train_X = torch.as_tensor(Xt, dtype=torch.float64)
-        train_Y = -torch.as_tensor(Jt, dtype=torch.float64).reshape(-1, 1)
         with exact_cached_settings(len(Jt)):
             t0 = time.perf_counter()
             refit = self.needs_refit(len(Jt))
             if refit:
-                self._fit_hyperparameters(train_X, train_Y, rng)
-            model = build_model(train_X, train_Y)
-            model.load_state_dict(self._hyper, strict=False)
-            model.eval()
-            model.requires_grad_(False)  # acquisition gradients are w.r.t. X only
+                self._fit_hyperparameters(*_tensors(Xt[~ct], Jt[~ct]), rng)
+            if ct.any():
+                Jt = Jt.copy()
+                Jt[ct] = self._impute_censored(Xt, Jt, ct)
+            train_X, train_Y = _tensors(Xt, Jt)
+            model = self._conditioned(train_X, train_Y, self._hyper)
+            self.feasibility = None
+            if self.settings.failure_rule == "feasibility" and failed.any():
+                self.feasibility = self._feasibility_model(np.asarray(X, float), failed, refit, rng)
             t1 = time.perf_counter()
             points = self._optimize(model, train_X, train_Y, pending, q, rng)
             t2 = time.perf_counter()
         return Suggestion(points=points, fit_s=t1 - t0, acq_s=t2 - t1, refit=refit, n_train=len(Jt))
+
+    @staticmethod
+    def _conditioned(train_X, train_Y, hyper: dict | None):
+        """A GP on the data with the given hyperparameters, frozen for the acquisition."""
+        model = build_model(train_X, train_Y)
+        if hyper is not None:
+            model.load_state_dict(hyper, strict=False)
+        model.eval()
+        model.requires_grad_(False)  # acquisition gradients are w.r.t. X only
+        return model
+
+    def _impute_censored(self, X: np.ndarray, J: np.ndarray, censored: np.ndarray) -> np.ndarray:
+        """Truncated-normal means of J at the censored rows (see the module docstring)."""
+        import torch
+
+        model = self._conditioned(*_tensors(X[~censored], J[~censored]), self._hyper)
+        with torch.no_grad():
+            posterior = model.posterior(torch.as_tensor(X[censored], dtype=torch.float64))
+        mean = -posterior.mean.numpy().reshape(-1)  # the GP models -J
+        std = posterior.variance.clamp_min(0.0).sqrt().numpy().reshape(-1)
+        return censored_mean(mean, std, J[censored])
+
+    def _feasibility_model(self, X: np.ndarray, failed: np.ndarray, refit: bool, rng):
+        """The GP of the labels +1 (not failed) / -1 (failed) over all ``n`` trials."""
+        labels = np.where(failed, -1.0, 1.0)
+        train_X, train_Y = _tensors(X, -labels)  # _tensors negates: train_Y = labels
+        if refit or self._feasibility_hyper is None:
+            s = self.settings
+            idx = np.arange(len(labels))
+            if len(idx) > s.fit_cap:
+                idx = rng.choice(idx, s.fit_cap, replace=False)
+            sub = build_model(train_X[idx], train_Y[idx])
+            if self._feasibility_hyper is not None:
+                sub.load_state_dict(self._feasibility_hyper, strict=False)
+            with _torch_threads(1) if len(idx) < SMALL_N else contextlib.nullcontext():
+                fit_model(sub, s.fit_maxiter)
+            self._feasibility_hyper = hyperparameters(sub)
+        return self._conditioned(train_X, train_Y, self._feasibility_hyper)
 
     def _fit_hyperparameters(self, train_X, train_Y, rng: np.random.Generator) -> None:
         s = self.settings
@@ -325,7 +429,7 @@ class CandidateGenerator:
             else train_X.new_zeros(0, d)
         )
         acq = qLogNoisyExpectedImprovement(
-            model,
+            **self._acquisition_model(model),
             X_baseline=self._baseline(train_X, train_Y),
             sampler=SobolQMCNormalSampler(
                 torch.Size([s.mc_samples]), seed=int(rng.integers(2**31))
@@ -361,13 +465,28 @@ class CandidateGenerator:
             acq.set_X_pending(chosen)
         return torch.cat(new).numpy()
 
+    def _acquisition_model(self, model) -> dict:
+        """qLogNEI's model arguments: the objective GP alone, or with the feasibility GP as a
+        second output whose sampled label must be positive (constraint -label <= 0)."""
+        if self.feasibility is None:
+            return {"model": model}
+        from botorch.acquisition.objective import GenericMCObjective
+        from botorch.models import ModelListGP
+
+        return {
+            "model": ModelListGP(model, self.feasibility),
+            "objective": GenericMCObjective(lambda samples, X=None: samples[..., 0]),
+            "constraints": [lambda samples: -samples[..., 1]],
+        }
+
     def _initial_conditions(self, model, train_X, train_Y, rng):
         """``num_restarts x 1 x d`` starts for the qLogNEI optimization.
 
         Raw points: half Sobol over the cube, half Gaussian perturbations of the best
         observations. They are screened with the analytic LogEI of the GP (one marginal per
-        point, no baseline or pending rows), which ranks them like qLogNEI at a fraction of the
-        cost, and the starts are drawn from them by Boltzmann sampling.
+        point, no baseline or pending rows), plus log P(not failed) with a feasibility model,
+        which ranks them like qLogNEI at a fraction of the cost, and the starts are drawn
+        from them by Boltzmann sampling.
         """
         import torch
         from botorch.acquisition.analytic import LogExpectedImprovement
@@ -386,5 +505,11 @@ class CandidateGenerator:
         screen = LogExpectedImprovement(model, best_f=train_Y.max())
         with torch.no_grad():
             values = torch.cat([screen(chunk) for chunk in raw.split(256)])
+            if self.feasibility is not None:
+                posterior = self.feasibility.posterior(raw.squeeze(1))
+                ratio = posterior.mean.reshape(-1) / posterior.variance.clamp_min(
+                    1e-12
+                ).sqrt().reshape(-1)
+                values = values + torch.special.log_ndtr(ratio)
         starts, _ = initialize_q_batch(raw, values, s.num_restarts)
         return starts

@@ -7,13 +7,19 @@ An objective is a picklable callable ``objective(design) -> dict`` where ``desig
 ``time_s``, ``rms_error_m``, ``mean_power_w``, ``side_slip_rms_rad`` when known: the keys of
 ``EpisodeResult.to_dict()``. It runs in a worker process (or a Dask worker), so it must not
 hold open resources when pickled.
+
+An objective with a ``prune_above`` field supports early stopping: given a threshold it may
+stop a design whose J is sure to exceed it and return status ``"pruned"`` with
+``objective_bound``, a lower bound on J above the threshold (docs/scenarios.md §8.3);
+:func:`with_prune_threshold` sets it per trial.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -41,6 +47,7 @@ class EnvironmentObjective:
         seed: episode seed.
         arch: Taichi arch, "auto", "cpu" or "cuda".
         max_time: episode time limit [s], None for the scenario's.
+        prune_above: stop an episode whose J is sure to exceed this (status "pruned").
     """
 
     scenario: str
@@ -49,6 +56,7 @@ class EnvironmentObjective:
     seed: int = 0
     arch: str = "auto"
     max_time: float | None = None
+    prune_above: float | None = None
 
     def __call__(self, design: Mapping[str, float]) -> dict:
         """Run one episode of ``design`` (all eight parameters); its result as a dict."""
@@ -61,7 +69,15 @@ class EnvironmentObjective:
         wheel, pid = DesignSpace.create(ALL_PARAMS).split(design)
         w_s, w_t, w_p = self.weights
         weights = ObjectiveWeights(w_s=w_s, w_t=w_t, w_p=w_p)
-        result = run_episode(self._episode(), wheel, pid, self.seed, weights, started=started)
+        result = run_episode(
+            self._episode(),
+            wheel,
+            pid,
+            self.seed,
+            weights,
+            started=started,
+            prune_above=self.prune_above,
+        )
         return result.to_dict()
 
     def _episode(self) -> RoverEpisode:
@@ -85,6 +101,8 @@ class AnalyticObjective:
     ``J = 10 * sum_i ((x_i - x*_i) / range_i)^2`` over the parameters in ``optimum``, with
     ``x*`` the optimum (minimum J = 0). Designs with a parameter below ``fail_below[name]``
     fail with status "flipped", like a rover that tips over. The metrics are made up from J.
+    With ``prune_above`` a design whose J exceeds it is "pruned" with ``objective_bound`` the
+    threshold (as an episode stopped the moment its bound crossed it).
 
     Args:
         optimum: the minimizing value of each parameter that J depends on.
@@ -92,12 +110,14 @@ class AnalyticObjective:
         crash_once_file: if given and missing, the first call creates it and kills its own
             process (a worker lost mid-evaluation), for the executor tests.
         delay_s: sleep this long per call (to stretch a campaign in a test) [s].
+        prune_above: threshold of early stopping (None: off).
     """
 
     optimum: Mapping[str, float]
     fail_below: Mapping[str, float] = field(default_factory=dict)
     crash_once_file: str | None = None
     delay_s: float = 0.0
+    prune_above: float | None = None
 
     def __call__(self, design: Mapping[str, float]) -> dict:
         """The analytic result of ``design`` (after the configured delay or crash)."""
@@ -120,4 +140,19 @@ class AnalyticObjective:
         value *= 10.0
         metrics = {"time_s": 1.0 + value, "rms_error_m": 0.01 * value}
         metrics.update({"mean_power_w": 20.0 + value, "side_slip_rms_rad": 0.0})
+        if self.prune_above is not None and value > self.prune_above:
+            return {"status": "pruned", "objective": math.nan, "objective_bound": self.prune_above}
         return {"status": "ok", "objective": value, **metrics}
+
+
+def with_prune_threshold(objective: Callable, threshold: float | None) -> Callable:
+    """``objective`` set to prune above ``threshold`` when it has a ``prune_above`` field
+    (a dataclass); any other objective unchanged."""
+    fields = (
+        {f.name for f in dataclasses.fields(objective)}
+        if dataclasses.is_dataclass(objective)
+        else set()
+    )
+    if "prune_above" not in fields:
+        return objective
+    return dataclasses.replace(objective, prune_above=threshold)

@@ -4,10 +4,13 @@ Usage::
 
     rover-crm optimize --study {pull,joint,looped,iterated} --budget N --sobol M --spacing D
         --workers K --store FILE [--scheduler ADDR] [--resume] [--seed S]
+        [--failure-rule feasibility|worst|exclude] [--prune-margin F | --no-prune]
+        [--trial-timeout S] [--max-retries R]
 
 ``--budget`` and ``--sobol`` take one value for every stage or a comma list per stage (e.g.
 ``2000,1000`` for looped); they default to the paper's. ``--executor dask`` without
-``--scheduler`` starts a local Dask cluster of K worker processes. Bad input exits with code 2
+``--scheduler`` starts a local Dask cluster of K worker processes. Failures, early stopping,
+retries and the wall limit are described in docs/optimization.md. Bad input exits with code 2
 and one line.
 """
 
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 
+from optim.bo.loop import FAILURE_RULES
 from rover_terrain_env.validation import (
     ParameterError,
     check_choice,
@@ -43,7 +47,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add("--resume", action="store_true", help="continue the study already in --store")
     add("--seed", default="0", help="seed of the Sobol sequence, the BO and the episodes")
     add("--bo", default="fast", help="fast (default: refit schedule) or full (refit always)")
-    add("--failure-rule", default="worst", help="failed trials in the GP: worst or exclude")
+    add(
+        "--failure-rule",
+        default="feasibility",
+        help="failed designs in the BO: feasibility (default: a feasibility GP weights the "
+        "acquisition), worst (worst J imputed) or exclude (dropped)",
+    )
+    add(
+        "--prune-margin",
+        default=None,
+        help="stop an episode once its J surely exceeds the incumbent's by this fraction "
+        "(default: the studies' PRUNE_MARGIN, 10 %%)",
+    )
+    add("--no-prune", action="store_true", help="no early stopping: every episode runs out")
+    add("--trial-timeout", default=None, help="wall-time limit of one trial [s] (default none)")
+    add("--max-retries", default="2", help="retries of a trial lost to the infrastructure")
     add("--max-cycles", default="3", help="iterated study: most wheel/gains cycles (default 3)")
     add("--tolerance", default="0.01", help="iterated study: relative improvement to go on")
     add("--arch", default="auto", help="Taichi backend of the episodes: auto, cpu or cuda")
@@ -86,7 +104,21 @@ def _options(args: argparse.Namespace) -> dict:
         "seed": check_int_range("--seed", _number("--seed", args.seed), 0, 2**31 - 1),
         "executor": "dask" if args.scheduler else executor,
         "path": check_choice("--bo", args.bo, PATHS),
-        "failure_rule": check_choice("--failure-rule", args.failure_rule, ("worst", "exclude")),
+        "failure_rule": check_choice("--failure-rule", args.failure_rule, FAILURE_RULES),
+        "prune_margin": _prune_margin(args),
+        "trial_timeout_s": None
+        if args.trial_timeout is None
+        else check_range(
+            "--trial-timeout",
+            _number("--trial-timeout", args.trial_timeout),
+            0.0,
+            None,
+            lo_open=True,
+            unit="s",
+        ),
+        "max_retries": check_int_range(
+            "--max-retries", _number("--max-retries", args.max_retries), 0, 100
+        ),
         "max_cycles": check_int_range(
             "--max-cycles", _number("--max-cycles", args.max_cycles), 1, 100
         ),
@@ -98,6 +130,18 @@ def _options(args: argparse.Namespace) -> dict:
             "--max-time", _number("--max-time", args.max_time), 0.0, 3600.0, lo_open=True, unit="s"
         ),
     }
+
+
+def _prune_margin(args: argparse.Namespace) -> float | None:
+    from optim.studies.stages import PRUNE_MARGIN
+
+    if args.no_prune:
+        if args.prune_margin is not None:
+            raise ParameterError("--prune-margin and --no-prune exclude each other")
+        return None
+    if args.prune_margin is None:
+        return PRUNE_MARGIN
+    return check_range("--prune-margin", _number("--prune-margin", args.prune_margin), 0.0, 10.0)
 
 
 def _number(option: str, text: str) -> float:
@@ -125,7 +169,8 @@ def run(args: argparse.Namespace) -> int:
 
     def announce(result) -> None:
         head = f"{result.study} stage {result.stage}: {result.n_trials} trials "
-        head += f"({result.n_failed} failed)"
+        head += f"({result.n_failed} failed, {result.n_pruned} pruned, "
+        head += f"{result.n_abandoned} abandoned)"
         if result.best_design is None:
             print(f"{head}, no successful trial", flush=True)
             return
@@ -134,7 +179,13 @@ def run(args: argparse.Namespace) -> int:
 
     with (
         TrialStore(args.store) as store,
-        open_pool(options["executor"], options["workers"], scheduler=args.scheduler) as pool,
+        open_pool(
+            options["executor"],
+            options["workers"],
+            scheduler=args.scheduler,
+            max_retries=options["max_retries"],
+            trial_timeout_s=options["trial_timeout_s"],
+        ) as pool,
     ):
         run_study(
             options["study"],
@@ -151,5 +202,6 @@ def run(args: argparse.Namespace) -> int:
             max_cycles=options["max_cycles"],
             tolerance=options["tolerance"],
             on_stage=announce,
+            prune_margin=options["prune_margin"],
         )
     return 0

@@ -9,6 +9,9 @@ id (see :mod:`optim.studies.stages`).
 
 Besides ``trials``, a ``stages`` table records each stage's configuration (design space,
 weights, budget...), so that ``--resume`` can check that it continues the same campaign.
+A trial records how it was made: fidelity (``spacing``), seed, package version, and the
+result's formula set and preset; a pruned trial keeps its ``objective_bound``. A store from an
+earlier version gains the newer columns (empty) when opened.
 """
 
 from __future__ import annotations
@@ -33,11 +36,18 @@ COLUMNS: tuple[str, ...] = (
     *("trial_id", "study", "stage", "trial_index", "kind", "status"),
     *ALL_PARAMS,
     "objective",
+    "objective_bound",
     *METRIC_COLUMNS,
-    *("spacing", "seed", "version"),
+    *("spacing", "seed", "version", "formula_set", "preset"),
     *TIMING_COLUMNS,
     *("started_at", "finished_at", "reason"),
 )
+#: columns added after the first release, with their SQL types (added to older stores)
+_ADDED_COLUMNS: dict[str, str] = {
+    "objective_bound": "REAL",
+    "formula_set": "TEXT",
+    "preset": "TEXT",
+}
 KINDS = ("center", "sobol", "bo")
 
 _SCHEMA = f"""
@@ -46,9 +56,9 @@ CREATE TABLE IF NOT EXISTS trials (
     study TEXT NOT NULL, stage INTEGER NOT NULL, trial_index INTEGER NOT NULL,
     kind TEXT NOT NULL, status TEXT NOT NULL,
     {", ".join(f"{p} REAL" for p in ALL_PARAMS)},
-    objective REAL,
+    objective REAL, objective_bound REAL,
     {", ".join(f"{m} REAL" for m in METRIC_COLUMNS)},
-    spacing REAL, seed INTEGER, version TEXT,
+    spacing REAL, seed INTEGER, version TEXT, formula_set TEXT, preset TEXT,
     sim_wall_s REAL, fit_s REAL, acq_s REAL,
     started_at TEXT, finished_at TEXT, reason TEXT,
     UNIQUE (study, stage, trial_index)
@@ -106,6 +116,10 @@ class TrialStore:
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=FULL")
         self._db.executescript(_SCHEMA)
+        present = {row[1] for row in self._db.execute("PRAGMA table_info(trials)")}
+        for name, kind in _ADDED_COLUMNS.items():
+            if name not in present:
+                self._db.execute(f"ALTER TABLE trials ADD COLUMN {name} {kind}")
 
     def close(self) -> None:
         """Close the connection."""
@@ -165,16 +179,23 @@ class TrialStore:
         fit_s: float | None = None,
         acq_s: float | None = None,
         reason: str | None = None,
+        objective_bound: float | None = None,
+        provenance: Mapping[str, object] | None = None,
     ) -> None:
-        """Complete a trial in place: ``status`` "ok" or a failure name, metrics, timings.
+        """Complete a trial in place: its final status, metrics, timings.
 
         ``fit_s`` / ``acq_s`` left as None keep the values given to :meth:`start_trial`;
-        ``reason`` is a free-text explanation of a failure.
+        ``reason`` is a free-text explanation of a failure; ``objective_bound`` the lower
+        bound of a pruned trial; ``provenance`` the result's ``formula_set`` and ``preset``.
         """
         if status == "pending":
             raise ValueError("finish_trial needs a final status, not 'pending'")
         metrics = dict(metrics or {})
         sets = {"status": status, "objective": _number(objective), "reason": reason}
+        sets["objective_bound"] = _number(objective_bound)
+        for key in ("formula_set", "preset"):
+            value = (provenance or {}).get(key)
+            sets[key] = None if value is None else str(value)
         sets.update({m: _number(metrics.get(m)) for m in METRIC_COLUMNS})
         sets["sim_wall_s"] = _number(sim_wall_s)
         if fit_s is not None:
@@ -227,7 +248,8 @@ class TrialStore:
         clause = f" WHERE {' AND '.join(where)}" if where else ""
         query = f"SELECT {', '.join(COLUMNS)} FROM trials{clause} ORDER BY trial_id"
         frame = pd.read_sql_query(query, self._db, params=args)
-        numeric = [*ALL_PARAMS, "objective", *METRIC_COLUMNS, "spacing", *TIMING_COLUMNS]
+        numeric = [*ALL_PARAMS, "objective", "objective_bound", *METRIC_COLUMNS, "spacing"]
+        numeric += TIMING_COLUMNS
         frame[numeric] = frame[numeric].astype(float)
         return frame
 

@@ -17,12 +17,19 @@ Each stage (:func:`run_stage`) starts with trial 0 at the centre of the cube (ki
 as the paper code's Ax strategy) or, in iterated stages 3+, at the incumbent design; then
 scrambled Sobol points up to ``n_sobol`` trials, then BO candidates (:mod:`optim.bo.loop`) with the
 in-flight designs as pending points, so that ``workers`` evaluations are always running.
-Failed trials count toward the budget (as in the paper code); a timeout is not a failure but
-a scored trial whose finite J (time term at the limit) the GP sees, as the paper code scored
-it. Every trial is journaled in a
-:class:`~optim.runs.store.TrialStore` before it runs and completed when it returns; on resume,
-finished trials are read back, pending ones are evaluated again under the same id, and the
-Sobol sequence (a function of the seed) continues where it stopped.
+Every trial counts toward the budget (as in the paper code). What the GP sees of a trial
+depends on its status (docs/optimization.md §1): a scored trial ("ok", or a timeout with its
+time term at the limit, as the paper code scored it) its J; a failure of the design
+("flipped", "stuck", ...) the failure rule of :class:`~optim.bo.loop.BOSettings`; a pruned
+trial its lower bound as a censored observation; an abandoned one (an infrastructure status
+after its retries: :data:`~optim.runs.executors.INFRASTRUCTURE_STATUSES`) nothing.
+Early stopping (``prune_margin``, on by default): once a stage has ``PRUNE_AFTER_SCORED``
+scored trials, with the incumbent J* the best of them, each trial is submitted with the
+threshold J* + margin |J*|, above which its episode stops as "pruned" (docs/scenarios.md
+§8.3). Every trial is journaled in a :class:`~optim.runs.store.TrialStore` before it runs and
+completed when it returns; on resume, finished trials are read back, pending ones are
+evaluated again under the same id, and the Sobol sequence (a function of the seed) continues
+where it stopped.
 
 Iterated stopping rule: stage ``s >= 3`` starts from the incumbent (its trial 0 re-evaluates
 the best design so far under the stage's objective); after stage ``s >= 4``, stop when neither
@@ -42,12 +49,18 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from optim.bo.loop import BOSettings, CandidateGenerator
-from optim.bo.objectives import EnvironmentObjective, Weights
+from optim.bo.objectives import EnvironmentObjective, Weights, with_prune_threshold
 from optim.bo.space import ALL_PARAMS, PID_PARAMS, WHEEL_PARAMS, DesignSpace
-from optim.runs.executors import EvaluationPool
+from optim.runs.executors import INFRASTRUCTURE_STATUSES, EvaluationPool
 from optim.runs.store import TrialStore, best_trial
-from rover_terrain_env.metrics import SCORED_STATUSES
-from rover_terrain_env.validation import ParameterError, check_choice
+from rover_terrain_env.metrics import PRUNED_STATUS, SCORED_STATUSES
+from rover_terrain_env.validation import ParameterError, check_choice, check_range
+
+#: default early-stopping margin: prune above J* + 10 % |J*| of the stage's incumbent J*
+PRUNE_MARGIN = 0.1
+#: early stopping starts once a stage has this many scored trials (the GP that imputes the
+#: censored ones needs uncensored data to stand on)
+PRUNE_AFTER_SCORED = 5
 
 #: builds the objective of a stage from its scenario and weights
 ObjectiveFactory = Callable[[str, Weights], Callable[[Mapping[str, float]], dict]]
@@ -89,8 +102,9 @@ STUDIES: dict[str, tuple[StageSpec, ...]] = {
 
 @dataclass(frozen=True)
 class StageResult:
-    """Outcome of a stage: best design (all parameters), its J, trials run and failed, and the
-    J of trial 0 (the cube centre, or the incumbent in iterated stages 3+; NaN if it failed)."""
+    """Outcome of a stage: best design (all parameters), its J, trials run, failed (the
+    design's failures), pruned and abandoned, and the J of trial 0 (the cube centre, or the
+    incumbent in iterated stages 3+; NaN if it was not scored)."""
 
     study: str
     stage: int
@@ -99,6 +113,8 @@ class StageResult:
     n_trials: int
     n_failed: int
     start_objective: float = math.nan
+    n_pruned: int = 0
+    n_abandoned: int = 0
 
 
 def environment_objectives(
@@ -139,6 +155,7 @@ def run_stage(
     start: Mapping[str, float] | None = None,
     resume: bool = False,
     progress: bool = True,
+    prune_margin: float | None = PRUNE_MARGIN,
 ) -> StageResult:
     """Run (or continue) one stage until ``spec.budget`` trials have finished.
 
@@ -156,8 +173,11 @@ def run_stage(
         start: design of trial 0 (default: the centre of the cube).
         resume: continue trials already in the store (otherwise they are an error).
         progress: show a tqdm bar on a terminal.
+        prune_margin: early-stopping margin (relative to the incumbent); None: off.
     """
     settings = settings or BOSettings()
+    if prune_margin is not None:
+        check_range("prune_margin", prune_margin, 0.0, None)
     config = {
         "scenario": spec.scenario,
         "weights": list(spec.weights),
@@ -168,32 +188,33 @@ def run_stage(
         "failure_rule": settings.failure_rule,
     }
     _check_stage_config(store, study, stage, config, resume)
-    store.save_stage(study, stage, {**config, "budget": spec.budget, "bo": asdict(settings)})
+    extra = {"budget": spec.budget, "bo": asdict(settings), "prune_margin": prune_margin}
+    store.save_stage(study, stage, {**config, **extra})
     frame = store.frame(study, stage)
-    X_done: list[np.ndarray] = []
-    J_done: list[float] = []
+    seen = _Observations()
     in_flight: dict[int, np.ndarray] = {}
     for row in frame.itertuples(index=False):
         x = space.encode({p: getattr(row, p) for p in ALL_PARAMS})
+        if row.status != "pending":
+            seen.add(x, row.status, row.objective, row.objective_bound)
+    for row in frame.itertuples(index=False):
         if row.status == "pending":
             design = {p: float(getattr(row, p)) for p in ALL_PARAMS}
-            pool.submit(row.trial_id, objective, design)
-            in_flight[row.trial_id] = x
-        else:
-            X_done.append(x)
-            J_done.append(row.objective if row.status in SCORED_STATUSES else math.nan)
+            pool.submit(row.trial_id, seen.prunable(objective, prune_margin), design)
+            in_flight[row.trial_id] = space.encode(design)
     next_index = len(frame)
     sobol = space.sobol(max(spec.budget, spec.n_sobol), seed)
     generator = CandidateGenerator(space.dim, settings, seed)
-    bar = _progress_bar(spec.budget, len(X_done), f"{study} stage {stage}", progress)
+    bar = _progress_bar(
+        spec.budget, len(frame) - len(in_flight), f"{study} stage {stage}", progress
+    )
     recent: list[float] = []  # seconds (simulation + BO overhead) of the last 20 trials
     overhead: dict[int, float] = {}
     try:
         while True:
             while pool.in_flight < pool.workers and next_index < spec.budget:
                 slots = min(pool.workers - pool.in_flight, spec.budget - next_index)
-                usable = int(np.isfinite(J_done).sum()) if J_done else 0
-                if next_index < spec.n_sobol or usable < 2:
+                if next_index < spec.n_sobol or seen.scored < 2:
                     kind = "center" if next_index == 0 else "sobol"
                     if next_index == 0:
                         x0 = space.center() if start is None else space.encode(start)
@@ -204,7 +225,7 @@ def run_stage(
                     kind = "bo"
                     pending = np.asarray(list(in_flight.values())).reshape(-1, space.dim)
                     suggestion = generator.suggest(
-                        np.asarray(X_done), np.asarray(J_done), pending, q=slots
+                        *seen.arrays(space.dim), pending, q=slots, censored=seen.censored_mask()
                     )
                     points = suggestion.points
                     fit_s = suggestion.fit_s / len(points)
@@ -222,7 +243,7 @@ def run_stage(
                         fit_s=fit_s,
                         acq_s=acq_s,
                     )
-                    pool.submit(trial_id, objective, design)
+                    pool.submit(trial_id, seen.prunable(objective, prune_margin), design)
                     in_flight[trial_id] = space.encode(design)
                     overhead[trial_id] = fit_s + acq_s
                     next_index += 1
@@ -236,21 +257,70 @@ def run_stage(
                     objective=outcome.objective,
                     sim_wall_s=outcome.sim_wall_s,
                     reason=outcome.reason,
+                    objective_bound=outcome.objective_bound,
+                    provenance=outcome.provenance,
                 )
-                X_done.append(in_flight.pop(trial_id))
-                J_done.append(outcome.objective)
+                x = in_flight.pop(trial_id)
+                seen.add(x, outcome.status, outcome.objective, outcome.objective_bound)
                 spent = outcome.sim_wall_s + overhead.pop(trial_id, 0.0)
                 if math.isfinite(spent):
                     recent = [*recent, spent][-20:]
                 bar.update(1)
-                finite = [j for j in J_done if math.isfinite(j)]
                 bar.set_postfix(
-                    best=f"{min(finite):.4g}" if finite else "-",
+                    best=f"{seen.incumbent:.4g}" if seen.scored else "-",
                     s_per_trial=f"{np.mean(recent):.3g}" if recent else "-",
                 )
     finally:
         bar.close()
     return best_of_stage(store, study, stage)
+
+
+class _Observations:
+    """What the GP of a stage has seen: designs, J (NaN for a failure of the design; the
+    lower bound for a pruned trial) and which are censored. Abandoned trials are left out."""
+
+    def __init__(self) -> None:
+        self.X: list[np.ndarray] = []
+        self.J: list[float] = []
+        self.censored: list[bool] = []
+
+    def add(self, x: np.ndarray, status: str, objective: float, bound: float) -> None:
+        """Record one finished trial."""
+        if status in INFRASTRUCTURE_STATUSES:
+            return
+        pruned = status == PRUNED_STATUS
+        self.X.append(x)
+        self.J.append(bound if pruned else objective if status in SCORED_STATUSES else math.nan)
+        self.censored.append(pruned)
+
+    @property
+    def scored(self) -> int:
+        """Number of scored (uncensored, finite) observations."""
+        return sum(math.isfinite(j) and not c for j, c in zip(self.J, self.censored, strict=True))
+
+    @property
+    def incumbent(self) -> float:
+        """The best scored J (NaN before the first)."""
+        scored = [
+            j for j, c in zip(self.J, self.censored, strict=True) if math.isfinite(j) and not c
+        ]
+        return min(scored) if scored else math.nan
+
+    def arrays(self, dim: int) -> tuple[np.ndarray, np.ndarray]:
+        """``n x d`` designs and ``(n,)`` objectives for the GP."""
+        return np.asarray(self.X).reshape(-1, dim), np.asarray(self.J, dtype=float)
+
+    def censored_mask(self) -> np.ndarray:
+        """``(n,)`` True where J is a lower bound."""
+        return np.asarray(self.censored, dtype=bool)
+
+    def prunable(self, objective: Callable, margin: float | None) -> Callable:
+        """``objective`` with the early-stopping threshold J* + margin |J*| (unchanged before
+        ``PRUNE_AFTER_SCORED`` scored trials or with ``margin`` None)."""
+        if margin is None or self.scored < PRUNE_AFTER_SCORED:
+            return objective
+        best = self.incumbent
+        return with_prune_threshold(objective, best + margin * abs(best))
 
 
 def _check_stage_config(store: TrialStore, study: str, stage: int, config: dict, resume: bool):
@@ -272,17 +342,24 @@ def _check_stage_config(store: TrialStore, study: str, stage: int, config: dict,
 
 def best_of_stage(store: TrialStore, study: str, stage: int) -> StageResult:
     """The best scored trial ("ok" or "timeout") of a stage (``best_design`` None if there is
-    none); ``n_failed`` counts the finished trials that are not scored."""
+    none), with the counts of failed, pruned and abandoned trials."""
     frame = store.frame(study, stage)
-    scored = frame[frame["status"].isin(SCORED_STATUSES)]
-    failed = int((~frame["status"].isin([*SCORED_STATUSES, "pending"])).sum())
+    status = frame["status"]
+    scored = frame[status.isin(SCORED_STATUSES)]
+    pruned = int((status == PRUNED_STATUS).sum())
+    abandoned = int(status.isin(INFRASTRUCTURE_STATUSES).sum())
+    failed = int((~status.isin([*SCORED_STATUSES, "pending"])).sum()) - pruned - abandoned
     first = scored[scored["trial_index"] == 0]["objective"]
     start = float(first.iloc[0]) if len(first) else math.nan
     row = best_trial(frame)
-    if row is None:
-        return StageResult(study, stage, None, math.nan, len(frame), failed, start)
-    design = {p: float(row[p]) for p in ALL_PARAMS}
-    return StageResult(study, stage, design, float(row["objective"]), len(frame), failed, start)
+    best = (
+        (None, math.nan)
+        if row is None
+        else ({p: float(row[p]) for p in ALL_PARAMS}, float(row["objective"]))
+    )
+    return StageResult(
+        study, stage, *best, len(frame), failed, start, n_pruned=pruned, n_abandoned=abandoned
+    )
 
 
 def stage_specs(
@@ -316,6 +393,7 @@ def run_study(
     max_cycles: int = 3,
     tolerance: float = 0.01,
     on_stage: Callable[[StageResult], None] | None = None,
+    prune_margin: float | None = PRUNE_MARGIN,
 ) -> list[StageResult]:
     """Run a whole study (see the module docstring) and return each stage's result.
 
@@ -335,6 +413,7 @@ def run_study(
         max_cycles: iterated study only: most cycles (stopping rule in the module docstring).
         tolerance: iterated study only: relative improvement below which it stops.
         on_stage: called with each finished stage's result.
+        prune_margin: early stopping in every stage (see :func:`run_stage`); None: off.
     """
     specs = stage_specs(study, budgets, sobols)
     n_stages = 2 * max_cycles if study == "iterated" else len(specs)
@@ -362,6 +441,7 @@ def run_study(
             start=start,
             resume=resume,
             progress=progress,
+            prune_margin=prune_margin,
         )
         results.append(result)
         if on_stage is not None:

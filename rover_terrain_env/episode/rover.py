@@ -33,6 +33,7 @@ from rover_terrain_env.cosim import Coupler, CouplingSettings, CouplingTimers
 from rover_terrain_env.fidelity import resolve_spacing
 from rover_terrain_env.inputs import as_pid, as_soil, as_study_wheel, warn_if_unresolved
 from rover_terrain_env.metrics import (
+    PRUNED_STATUS,
     SCORED_STATUSES,
     EpisodeMetrics,
     ObjectiveConstants,
@@ -545,6 +546,25 @@ class RoverEpisode:
         self.status = status
         return status is not None
 
+    def objective_lower_bound(self, weights: ObjectiveWeights | None = None) -> float:
+        """A lower bound on this episode's final J from its time so far: w_s r_t(t).
+
+        The goal is reached at ``self.time`` or later (a timeout charges the time limit), so
+        the time term can only grow; the error term is never negative, and neither is the
+        power term when the motors do net positive work over the run, as they do for a rover
+        driving to its goal (docs/scenarios.md §8.3).
+        """
+        weights = weights or self.scenario.weights
+        if weights.w_s <= 0.0:
+            return 0.0
+        return weights.w_s * self.metrics.terms(self.time)["r_t"]
+
+    def prune(self) -> None:
+        """End a running episode with status ``"pruned"`` (J censored: see
+        :meth:`objective_lower_bound`); a finished episode keeps its status."""
+        if self.status is None:
+            self.status = PRUNED_STATUS
+
     def trajectory(self) -> dict[str, list[float]]:
         """The samples so far, one per control update: a copy of ``{key: [...]}`` for the
         keys of :data:`TRAJECTORY_KEYS` (t [s]; x, y, z [m] of the chassis reference point;
@@ -679,6 +699,9 @@ class RoverEpisode:
             mean_power_w=metrics.mean_power_w,
             side_slip_rms_rad=metrics.side_slip_rms_rad,
             objective=composite(terms, weights) if self.status in SCORED_STATUSES else float("nan"),
+            objective_bound=self.objective_lower_bound(weights)
+            if self.status == PRUNED_STATUS
+            else None,
             objective_terms=terms,
             weights=weights.to_dict(),
             wall_s=self._wall_s,

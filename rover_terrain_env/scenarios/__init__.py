@@ -27,7 +27,7 @@ PRESETS: tuple[str, ...] = tuple(OBJECTIVE_PRESETS)
 #: the preset used when none is given
 DEFAULT_PRESET = "paper"
 #: options of ``evaluate`` that only an episode with a steered rover uses
-ROVER_OPTIONS = ("pid", "weights", "objective", "preset", "gravity")
+ROVER_OPTIONS = ("pid", "weights", "objective", "preset", "gravity", "prune_above")
 #: options of ``evaluate`` that only the single-wheel rig uses (its carriage and drive)
 RIG_OPTIONS = ("rig",)
 

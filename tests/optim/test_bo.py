@@ -37,12 +37,18 @@ def test_model_is_a_scaled_matern_52_ard_gp_with_transforms():
 def test_failure_rule_worst_imputes_the_worst_success_and_exclude_drops():
     X = np.arange(8.0).reshape(4, 2) / 10
     J = np.array([1.0, math.nan, 3.0, math.nan])
-    Xw, Jw = training_data(X, J, "worst")
-    assert Xw.shape == (4, 2)
+    Xw, Jw, cw = training_data(X, J, "worst")
+    assert Xw.shape == (4, 2) and not cw.any()
     np.testing.assert_array_equal(Jw, [1.0, 3.0, 3.0, 3.0])
-    Xe, Je = training_data(X, J, "exclude")
-    np.testing.assert_array_equal(Xe, X[[0, 2]])
-    np.testing.assert_array_equal(Je, [1.0, 3.0])
+    for rule in ("exclude", "feasibility"):
+        Xe, Je, _ = training_data(X, J, rule)
+        np.testing.assert_array_equal(Xe, X[[0, 2]])
+        np.testing.assert_array_equal(Je, [1.0, 3.0])
+    # a censored bound is kept as such and never taken for the worst score
+    Jc, censored = np.array([1.0, math.nan, 3.0, 9.0]), np.array([False, False, False, True])
+    _, Jw, cw = training_data(X, Jc, "worst", censored)
+    np.testing.assert_array_equal(Jw, [1.0, 3.0, 3.0, 9.0])
+    np.testing.assert_array_equal(cw, censored)
     with pytest.raises(ParameterError, match="failure_rule"):
         BOSettings(failure_rule="penalty")
 
@@ -102,5 +108,85 @@ def test_full_refit_path_also_works_and_refits_every_call():
 
 def test_too_few_usable_observations_is_an_error():
     generator = CandidateGenerator(2, BOSettings(**CHEAP))
-    with pytest.raises(ValueError, match="at least 2 successful"):
+    with pytest.raises(ValueError, match="at least 2 scored"):
         generator.suggest(np.zeros((2, 2)), np.array([1.0, math.nan]), q=1)
+
+
+def _sobol(n: int, d: int, seed: int = 0) -> np.ndarray:
+    from scipy.stats import qmc
+
+    return qmc.Sobol(d, scramble=True, seed=seed).random_base2(math.ceil(math.log2(n)))[:n]
+
+
+def _fails(X: np.ndarray) -> np.ndarray:
+    """The failing region of the tests below: x0 < 0.4 (the objective's minimum is inside)."""
+    return X[:, 0] < 0.4
+
+
+def _objective_with_failures(X: np.ndarray) -> np.ndarray:
+    return np.where(_fails(X), math.nan, _quadratic(X, center=0.2))
+
+
+def test_the_feasibility_model_learns_where_designs_fail():
+    from optim.bo.loop import feasibility_probability
+
+    X = _sobol(32, 2)
+    generator = CandidateGenerator(2, BOSettings(**CHEAP), seed=0)
+    generator.suggest(X, _objective_with_failures(X))
+    probability = feasibility_probability(generator.feasibility, [[0.1, 0.5], [0.85, 0.5]])
+    assert probability[0] < 0.2 and probability[1] > 0.8
+    none_failed = _quadratic(X)
+    generator.suggest(X, none_failed)
+    assert generator.feasibility is None  # nothing to model without a failure
+
+
+def _short_loop(rule: str, iterations: int = 12) -> tuple[int, float]:
+    """Failures among ``iterations`` BO candidates after 20 Sobol points, and the best J."""
+    X = _sobol(20, 2, seed=1)
+    J = _objective_with_failures(X)
+    generator = CandidateGenerator(2, BOSettings(failure_rule=rule, **CHEAP), seed=1)
+    failures = 0
+    for _ in range(iterations):
+        x = generator.suggest(X, J).points
+        failures += int(_fails(x).sum())
+        X, J = np.vstack([X, x]), np.concatenate([J, _objective_with_failures(x)])
+    return failures, float(np.nanmin(J))
+
+
+def test_feasibility_weighting_finds_the_feasible_optimum_at_fewer_failures():
+    """J's minimum (0.2, 0.2) lies where designs fail (x0 < 0.4); the best feasible J is 0.04
+    at (0.4, 0.2). Dropping failures ("exclude") lets the GP extrapolate into the failing
+    region: every candidate fails. Imputing the worst J ("worst") never fails but stops short
+    of the boundary. The feasibility-weighted acquisition fails less than "exclude" and gets
+    closest to the feasible optimum (docs/optimization.md §2 has the figures)."""
+    excluded, excluded_best = _short_loop("exclude")
+    worst_failures, worst_best = _short_loop("worst")
+    weighted, weighted_best = _short_loop("feasibility")
+    assert excluded >= 10 and worst_failures == 0
+    assert weighted <= excluded - 4
+    assert weighted_best < 0.045 < worst_best and weighted_best < excluded_best
+
+
+def test_censored_mean_is_the_truncated_normal_mean():
+    from optim.bo.loop import censored_mean
+
+    values = censored_mean(
+        np.array([0.0, 0.0, 5.0]), np.array([1.0, 1.0, 1.0]), np.array([0.0, 3.0, -5.0])
+    )
+    assert values[0] == pytest.approx(math.sqrt(2.0 / math.pi), rel=1e-9)  # phi(0) / (1/2)
+    assert 3.0 < values[1] < 3.0 + 1.0 / 3.0 + 1e-3  # just above a bound 3 sigma out
+    assert values[2] == pytest.approx(5.0, abs=1e-9)  # a bound far below: the mean
+
+
+def test_censored_observations_push_candidates_away_from_their_region():
+    """Points near J's minimum that were pruned with a high bound make the GP believe the
+    region is bad: the next candidate moves away from it."""
+    X = _sobol(24, 2)
+    J = _quadratic(X)
+    near = np.linalg.norm(X - 0.3, axis=1) < 0.2
+    assert near.sum() >= 2
+    plain = CandidateGenerator(2, BOSettings(**CHEAP), seed=0).suggest(X, J).points
+    bounds = np.where(near, 2.0 * J.max(), J)
+    pruned = CandidateGenerator(2, BOSettings(**CHEAP), seed=0).suggest(X, bounds, censored=near)
+    assert np.linalg.norm(plain[0] - 0.3) < 0.2
+    assert np.linalg.norm(pruned.points[0] - 0.3) > np.linalg.norm(plain[0] - 0.3) + 0.1

@@ -5,7 +5,10 @@ from __future__ import annotations
 import concurrent.futures as cf
 import math
 import os
+import time
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 
@@ -40,6 +43,34 @@ def _drain(pool: EvaluationPool) -> dict:
 
 def _pid_of_worker(design):
     return {"status": "ok", "objective": float(os.getpid())}
+
+
+def _gpu_of_worker(design):
+    time.sleep(0.5)  # both trials in flight at once, one per worker
+    return {"status": "ok", "objective": float(os.environ["CUDA_VISIBLE_DEVICES"])}
+
+
+def _sleep_forever(design):
+    time.sleep(600)
+    return {"status": "ok", "objective": 0.0}
+
+
+@dataclass(frozen=True)
+class _CountedObjective:
+    """Appends one line to ``log`` per call; raises on the first ``raise_first`` calls."""
+
+    log: str
+    raise_first: int = 0
+    delay_s: float = 0.0
+
+    def __call__(self, design):
+        with open(self.log, "a") as handle:
+            handle.write("call\n")
+        calls = len(Path(self.log).read_text().splitlines())
+        if calls <= self.raise_first:
+            raise RuntimeError(f"transient failure {calls}")
+        time.sleep(self.delay_s)
+        return {"status": "ok", "objective": 1.0}
 
 
 def test_process_pool_runs_in_spawned_workers():
@@ -77,11 +108,71 @@ class _LosingExecutor(InlineExecutor):
 
 
 def test_retries_are_bounded():
-    pool = EvaluationPool(_LosingExecutor, 1, max_retries=2)
+    pool = EvaluationPool(lambda slot: _LosingExecutor(), 1, max_retries=2)
     pool.submit(3, AnalyticObjective(OPTIMUM), DESIGN)
     results = _drain(pool)
     assert results[3].status == "worker_lost" and "3 times" in results[3].reason
     assert pool.retried == 2
+
+
+def test_errors_are_retried_then_abandoned(tmp_path):
+    """An objective that raises is an infrastructure outcome: retried, and reported as
+    "error" only when every attempt raised."""
+    flaky = _CountedObjective(str(tmp_path / "flaky.log"), raise_first=1)
+    broken = _CountedObjective(str(tmp_path / "broken.log"), raise_first=99)
+    with open_pool("inline", 2, max_retries=2) as pool:
+        pool.submit(1, flaky, DESIGN)
+        pool.submit(2, broken, DESIGN)
+        results = _drain(pool)
+    assert results[1].status == "ok"
+    assert results[2].status == "error" and "3 times" in results[2].reason
+    assert "transient failure 3" in results[2].reason
+    assert len((tmp_path / "broken.log").read_text().splitlines()) == 3
+
+
+def test_a_crashed_worker_loses_only_its_own_trial(tmp_path):
+    """Two workers: one trial kills its process; the other, running at the same time in the
+    other worker, finishes on its first attempt."""
+    steady = _CountedObjective(str(tmp_path / "steady.log"), delay_s=3.0)
+    crash = AnalyticObjective(OPTIMUM, crash_once_file=str(tmp_path / "crashed"), delay_s=0.0)
+    with open_pool("process", 2) as pool:
+        pool.submit(1, steady, DESIGN)
+        pool.submit(2, crash, DESIGN)
+        results = _drain(pool)
+        assert pool.retried == 1
+    assert results[1].status == "ok" and results[2].status == "ok"
+    assert len((tmp_path / "steady.log").read_text().splitlines()) == 1
+
+
+def test_the_wall_limit_abandons_a_hung_trial_and_frees_its_worker():
+    with open_pool("process", 1, max_retries=1, trial_timeout_s=2.0) as pool:
+        started = time.monotonic()
+        pool.submit(1, _sleep_forever, DESIGN)
+        results = _drain(pool)
+        elapsed = time.monotonic() - started
+        assert results[1].status == "hung" and "2 times" in results[1].reason
+        assert elapsed < 60.0  # two 2 s attempts plus worker start-up, not 600 s
+        pool.submit(2, AnalyticObjective(OPTIMUM), DESIGN)  # the slot has a live worker
+        assert _drain(pool)[2].objective == pytest.approx(EXPECTED)
+
+
+def test_each_worker_gets_its_own_gpu():
+    with open_pool("process", 2, gpus=["3", "5"]) as pool:
+        pool.submit(1, _gpu_of_worker, DESIGN)
+        pool.submit(2, _gpu_of_worker, DESIGN)
+        results = _drain(pool)
+    assert {results[1].objective, results[2].objective} == {3.0, 5.0}
+
+
+def test_a_pruned_result_keeps_its_bound_and_provenance():
+    def pruned(design):
+        return {"status": "pruned", "objective": None, "objective_bound": 7.5, "preset": "paper"}
+
+    outcome = evaluate_design(pruned, DESIGN)
+    assert outcome.status == "pruned" and math.isnan(outcome.objective)
+    assert outcome.objective_bound == 7.5 and outcome.provenance == {"preset": "paper"}
+    unbounded = evaluate_design(lambda design: {"status": "pruned", "objective": None}, DESIGN)
+    assert unbounded.status == "error"
 
 
 def test_objective_exceptions_and_failures_become_results():
@@ -142,6 +233,6 @@ def test_dask_local_cluster_campaign(tmp_path):
         )
         frame = store.frame("pull", 1)
     assert sorted(frame["trial_index"]) == list(range(10))
-    assert set(frame["status"]) == {"ok"}
+    assert set(frame["status"]) <= {"ok", "pruned"}  # pruned: early stopping is on
     assert (frame["kind"] == "bo").sum() == 4
     assert result.best_objective == frame["objective"].min()

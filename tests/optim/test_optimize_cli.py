@@ -27,6 +27,10 @@ BASE = ["optimize", "--study", "pull", "--budget", "2", "--sobol", "2"]
         (["--executor", "slurm"], "--executor"),
         (["--bo", "slow"], "--bo"),
         (["--failure-rule", "penalty"], "--failure-rule"),
+        (["--prune-margin", "-0.1"], "--prune-margin"),
+        (["--prune-margin", "0.2", "--no-prune"], "--no-prune"),
+        (["--trial-timeout", "0"], "--trial-timeout"),
+        (["--max-retries", "-1"], "--max-retries"),
         (["--arch", "tpu"], "--arch"),
     ],
 )

@@ -38,6 +38,7 @@ INTERFACE_COLUMNS = [
     "ki",
     "kd",
     "objective",
+    "objective_bound",
     "time_s",
     "rms_error_m",
     "mean_power_w",
@@ -45,6 +46,8 @@ INTERFACE_COLUMNS = [
     "spacing",
     "seed",
     "version",
+    "formula_set",
+    "preset",
     "sim_wall_s",
     "fit_s",
     "acq_s",
@@ -187,3 +190,36 @@ def test_exports(tmp_path):
     assert timeout["total_time_to_reach"] == "6.000000"
     # rad_outer is r_o in units of the particle spacing: 0.1 m / 0.02 m
     assert float(cells["rad_outer"]) == pytest.approx(5.0)
+
+
+def test_a_store_from_before_the_provenance_columns_gains_them(tmp_path):
+    """A store written before objective_bound, formula_set and preset existed opens, keeps its
+    trials, and takes the new fields from then on."""
+    import sqlite3
+
+    path = tmp_path / "old.db"
+    new = ("trial_id", "objective_bound", "formula_set", "preset")
+    old_columns = [c for c in COLUMNS if c not in new]
+    with sqlite3.connect(path) as db:
+        db.execute(
+            "CREATE TABLE trials (trial_id INTEGER PRIMARY KEY AUTOINCREMENT, "
+            f"{', '.join(old_columns)}, UNIQUE (study, stage, trial_index))"
+        )
+        db.execute(
+            "INSERT INTO trials (trial_id, study, stage, trial_index, kind, status, objective) "
+            "VALUES (1, 'pull', 1, 0, 'center', 'ok', 3.5)"
+        )
+    with TrialStore(path) as store:
+        old = store.frame().iloc[0]
+        assert old["objective"] == 3.5 and math.isnan(old["objective_bound"])
+        trial = store.start_trial(
+            study="pull", stage=1, trial_index=1, kind="sobol", params=DESIGN, spacing=0.02, seed=0
+        )
+        store.finish_trial(
+            trial,
+            status="pruned",
+            objective_bound=9.0,
+            provenance={"formula_set": "chrono", "preset": "paper"},
+        )
+        new = store.frame().iloc[1]
+    assert (new["objective_bound"], new["formula_set"], new["preset"]) == (9.0, "chrono", "paper")

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -54,7 +55,8 @@ def test_short_campaign_reaches_the_optimum_and_stores_failures(tmp_path):
     24 Sobol trials + 16 BO trials. The tolerance J < 0.1 is a normalized RMS distance of
     0.045 per dimension from the optimum; the best of the 40 Sobol points of the same seed
     is far worse (about 1), so only the BO can meet it. Failures must be stored with their
-    status and reason and count toward the budget."""
+    status and reason and count toward the budget. No early stopping: the tolerance is for
+    40 full evaluations."""
     objective = AnalyticObjective(WHEEL_OPTIMUM, fail_below={"r_o": 0.06})
     with TrialStore(tmp_path / "s.db") as store, open_pool("inline", 1) as pool:
         (result,) = run_study(
@@ -67,6 +69,7 @@ def test_short_campaign_reaches_the_optimum_and_stores_failures(tmp_path):
             settings=CHEAP,
             progress=False,
             seed=1,
+            prune_margin=None,
         )
         frame = store.frame("pull", 1)
     assert len(frame) == 40 and sorted(frame["trial_index"]) == list(range(40))
@@ -85,6 +88,81 @@ def test_short_campaign_reaches_the_optimum_and_stores_failures(tmp_path):
         assert (frame[name] == value).all()
 
 
+@dataclass(frozen=True)
+class _RaisesForLargeWheels:
+    """The analytic bowl, except that an infrastructure fault hits every r_o > 0.12 m."""
+
+    def __call__(self, design):
+        if design["r_o"] > 0.12:
+            raise OSError("scratch disk full")
+        return AnalyticObjective(WHEEL_OPTIMUM)(design)
+
+
+def test_abandoned_trials_count_toward_the_budget_but_never_reach_the_gp(tmp_path, monkeypatch):
+    seen: list[np.ndarray] = []
+    suggest = CandidateGenerator.suggest
+
+    def spy(self, X, J, pending, q=1, censored=None):
+        seen.append(np.asarray(X).copy())
+        return suggest(self, X, J, pending, q=q, censored=censored)
+
+    monkeypatch.setattr(CandidateGenerator, "suggest", spy)
+    space = DesignSpace.create(WHEEL_PARAMS)
+    with TrialStore(tmp_path / "a.db") as store, open_pool("inline", 1, max_retries=1) as pool:
+        (result,) = run_study(
+            "pull",
+            store,
+            pool,
+            objectives=lambda s, w: _RaisesForLargeWheels(),
+            budgets=[20],
+            sobols=[14],
+            settings=CHEAP,
+            progress=False,
+        )
+        frame = store.frame("pull", 1)
+    abandoned = frame[frame["status"] == "error"]
+    assert len(frame) == 20 and len(abandoned) >= 2 and result.n_abandoned == len(abandoned)
+    assert (abandoned["r_o"] > 0.12).all() and abandoned["reason"].str.contains("2 times").all()
+    assert result.n_failed == 0
+    large = space.encode({**PAPER_FIXED_GAINS, **WHEEL_OPTIMUM, "r_o": 0.12})[0]
+    for X in seen:
+        assert (X[:, 0] <= large + 1e-9).all()  # no abandoned design among the observations
+
+
+def test_pruned_trials_are_stored_with_their_bound_and_seen_as_censored(tmp_path, monkeypatch):
+    seen: list[tuple[np.ndarray, np.ndarray]] = []
+    suggest = CandidateGenerator.suggest
+
+    def spy(self, X, J, pending, q=1, censored=None):
+        seen.append((np.asarray(J, float).copy(), np.asarray(censored, bool).copy()))
+        return suggest(self, X, J, pending, q=q, censored=censored)
+
+    monkeypatch.setattr(CandidateGenerator, "suggest", spy)
+    with TrialStore(tmp_path / "p.db") as store, open_pool("inline", 1) as pool:
+        (result,) = run_study(
+            "pull",
+            store,
+            pool,
+            objectives=lambda s, w: AnalyticObjective(WHEEL_OPTIMUM),
+            budgets=[24],
+            sobols=[16],
+            settings=CHEAP,
+            progress=False,
+        )
+        frame = store.frame("pull", 1)
+    pruned = frame[frame["status"] == "pruned"]
+    assert result.n_pruned == len(pruned) >= 3
+    assert pruned["objective"].isna().all()
+    scored = frame[frame["status"] == "ok"].sort_values("trial_index")
+    # each threshold was the incumbent of its time + 10 %, never below the final best + 10 %
+    assert (pruned["objective_bound"] >= scored["objective"].min() * 1.1 - 1e-12).all()
+    assert (pruned["trial_index"] > scored["trial_index"].iloc[4]).all()  # only after five
+    J, censored = seen[-1]  # the last BO call saw every trial before it, in order
+    statuses = frame.sort_values("trial_index")["status"].to_numpy()[: len(J)]
+    np.testing.assert_array_equal(censored, statuses == "pruned")
+    assert np.isfinite(J[censored]).all() and censored.sum() >= 3
+
+
 def _times_out_when_small(design):
     """The analytic bowl, except that wheels under r_o = 0.07 m time out: scored, with the
     bowl's J plus 50 (a slow design is worse, but finite)."""
@@ -101,9 +179,9 @@ def test_scored_timeouts_reach_the_gp_with_their_finite_objective(tmp_path, monk
     seen: list[np.ndarray] = []
     suggest = CandidateGenerator.suggest
 
-    def spy(self, X, J, pending, q=1):
+    def spy(self, X, J, pending, q=1, censored=None):
         seen.append(np.asarray(J, dtype=float).copy())
-        return suggest(self, X, J, pending, q=q)
+        return suggest(self, X, J, pending, q=q, censored=censored)
 
     monkeypatch.setattr(CandidateGenerator, "suggest", spy)
     kwargs = dict(objectives=lambda s, w: _times_out_when_small, settings=CHEAP, progress=False)
