@@ -64,6 +64,7 @@ import contextlib
 import math
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -285,6 +286,7 @@ class CandidateGenerator:
         self._hyper: dict | None = None
         self._n_fit = 0
         self._feasibility_hyper: dict | None = None
+        self._fixed: dict[int, float] = {}
         #: the feasibility GP of the last :meth:`suggest` (None when it had no failures)
         self.feasibility = None
 
@@ -303,6 +305,7 @@ class CandidateGenerator:
         pending: np.ndarray | None = None,
         q: int = 1,
         censored: np.ndarray | None = None,
+        fixed: Mapping[int, float] | None = None,
     ) -> Suggestion:
         """Propose ``q`` new designs.
 
@@ -312,7 +315,10 @@ class CandidateGenerator:
             pending: ``p x d`` designs being evaluated now (or None).
             q: number of candidates.
             censored: ``(n,)`` True where ``J`` is only a lower bound (a pruned trial).
+            fixed: ``{dimension: value}`` held fixed in the candidates (context dimensions:
+                the GP models them, the acquisition does not move them).
         """
+        self._fixed = dict(fixed or {})
         import torch
 
         J = np.asarray(J, dtype=float).reshape(-1)
@@ -438,6 +444,7 @@ class CandidateGenerator:
             prune_baseline=True,
         )
         new = []
+        fixed = self._fixed or None
         for _ in range(q):
             options = {"batch_limit": 5, "maxiter": s.maxiter}
             if s.fast:
@@ -449,6 +456,7 @@ class CandidateGenerator:
                     num_restarts=s.num_restarts,
                     batch_initial_conditions=starts,
                     options=options,
+                    fixed_features=fixed,
                 )
             else:
                 x, _ = optimize_acqf(
@@ -458,6 +466,7 @@ class CandidateGenerator:
                     num_restarts=s.num_restarts,
                     raw_samples=s.raw_samples,
                     options=options,
+                    fixed_features=fixed,
                 )
             x = x.detach().reshape(1, d)
             new.append(x)
@@ -502,6 +511,8 @@ class CandidateGenerator:
         centers = top[torch.as_tensor(rng.integers(0, len(top), n_local))]
         noise = torch.as_tensor(rng.normal(0.0, 0.05, (n_local, d)), dtype=torch.float64)
         raw = torch.cat([global_pts, (centers + noise).clamp(0.0, 1.0)]).unsqueeze(1)
+        for dimension, value in self._fixed.items():
+            raw[..., dimension] = value
         screen = LogExpectedImprovement(model, best_f=train_Y.max())
         with torch.no_grad():
             values = torch.cat([screen(chunk) for chunk in raw.split(256)])

@@ -8,7 +8,9 @@ Usage::
         [--trial-timeout S] [--max-retries R]
 
 ``--budget`` and ``--sobol`` take one value for every stage or a comma list per stage (e.g.
-``2000,1000`` for looped); they default to the paper's. ``--executor dask`` without
+``2000,1000`` for looped, ``200,100,80,40`` for two iterated cycles; a shorter list repeats
+its last value of the same kind); they default to the paper's, and iterated stages 3+ reuse
+the earlier trials of their kind instead of new Sobol points. ``--executor dask`` without
 ``--scheduler`` starts a local Dask cluster of K worker processes. Failures, early stopping,
 retries and the wall limit are described in docs/optimization.md. Bad input exits with code 2
 and one line.
@@ -73,8 +75,8 @@ def _counts(option: str, text: str | None, lo: int) -> list[int] | None:
     if text is None:
         return None
     parts = [p.strip() for p in str(text).split(",") if p.strip()]
-    if not parts or len(parts) > 2:
-        raise ParameterError(f"{option}={text!r} must be N or N1,N2")
+    if not parts or len(parts) > 100:
+        raise ParameterError(f"{option}={text!r} must be N or N1,N2,... (one per stage)")
     values = []
     for part in parts:
         try:
@@ -93,7 +95,7 @@ def _options(args: argparse.Namespace) -> dict:
     study = check_choice("--study", args.study, STUDIES)
     check_writable("--store", args.store)
     budgets = _counts("--budget", args.budget, 1)
-    sobols = _counts("--sobol", args.sobol, 1)
+    sobols = _counts("--sobol", args.sobol, 0)
     executor = check_choice("--executor", args.executor, EXECUTORS)
     return {
         "study": study,

@@ -31,6 +31,12 @@ completed when it returns; on resume, finished trials are read back, pending one
 evaluated again under the same id, and the Sobol sequence (a function of the seed) continues
 where it stopped.
 
+Iterated stages ``s >= 3`` reuse the finished trials of the earlier stages of their kind (same
+scenario and weights): their GP models all eight parameters, with the parameters this stage
+fixes as context dimensions held at the stage's values by the acquisition, so that the
+trials run with the older values of the other half of the design still inform it; such a
+stage runs no Sobol points unless ``sobols`` gives it some.
+
 Iterated stopping rule: stage ``s >= 3`` starts from the incumbent (its trial 0 re-evaluates
 the best design so far under the stage's objective); after stage ``s >= 4``, stop when neither
 stage ``s`` nor ``s - 1`` found a design better than its incumbent by more than ``tolerance``
@@ -156,6 +162,7 @@ def run_stage(
     resume: bool = False,
     progress: bool = True,
     prune_margin: float | None = PRUNE_MARGIN,
+    reuse: Sequence[int] = (),
 ) -> StageResult:
     """Run (or continue) one stage until ``spec.budget`` trials have finished.
 
@@ -174,6 +181,9 @@ def run_stage(
         resume: continue trials already in the store (otherwise they are an error).
         progress: show a tqdm bar on a terminal.
         prune_margin: early-stopping margin (relative to the incumbent); None: off.
+        reuse: earlier stages of ``study`` (same scenario and weights) whose finished trials
+            the GP sees too, with this stage's fixed parameters as context dimensions (see
+            :class:`_ModelSpace`).
     """
     settings = settings or BOSettings()
     if prune_margin is not None:
@@ -186,25 +196,32 @@ def run_stage(
         "seed": int(seed),
         "spacing": float(spacing),
         "failure_rule": settings.failure_rule,
+        "reuse": [int(r) for r in reuse],
     }
     _check_stage_config(store, study, stage, config, resume)
     extra = {"budget": spec.budget, "bo": asdict(settings), "prune_margin": prune_margin}
     store.save_stage(study, stage, {**config, **extra})
     frame = store.frame(study, stage)
+    model = _ModelSpace.create(space, bool(reuse))
+    prior = _Observations()
+    for earlier in reuse:
+        for row in store.frame(study, earlier).itertuples(index=False):
+            if row.status != "pending":
+                x = model.encode(_design(row))
+                prior.add(x, row.status, row.objective, row.objective_bound)
     seen = _Observations()
     in_flight: dict[int, np.ndarray] = {}
     for row in frame.itertuples(index=False):
-        x = space.encode({p: getattr(row, p) for p in ALL_PARAMS})
         if row.status != "pending":
-            seen.add(x, row.status, row.objective, row.objective_bound)
+            seen.add(model.encode(_design(row)), row.status, row.objective, row.objective_bound)
     for row in frame.itertuples(index=False):
         if row.status == "pending":
-            design = {p: float(getattr(row, p)) for p in ALL_PARAMS}
+            design = _design(row)
             pool.submit(row.trial_id, seen.prunable(objective, prune_margin), design)
-            in_flight[row.trial_id] = space.encode(design)
+            in_flight[row.trial_id] = model.encode(design)
     next_index = len(frame)
     sobol = space.sobol(max(spec.budget, spec.n_sobol), seed)
-    generator = CandidateGenerator(space.dim, settings, seed)
+    generator = CandidateGenerator(model.space.dim, settings, seed)
     bar = _progress_bar(
         spec.budget, len(frame) - len(in_flight), f"{study} stage {stage}", progress
     )
@@ -214,7 +231,7 @@ def run_stage(
         while True:
             while pool.in_flight < pool.workers and next_index < spec.budget:
                 slots = min(pool.workers - pool.in_flight, spec.budget - next_index)
-                if next_index < spec.n_sobol or seen.scored < 2:
+                if next_index < max(spec.n_sobol, 1) or seen.scored + prior.scored < 2:
                     kind = "center" if next_index == 0 else "sobol"
                     if next_index == 0:
                         x0 = space.center() if start is None else space.encode(start)
@@ -223,15 +240,18 @@ def run_stage(
                     points, fit_s, acq_s = x0.reshape(1, -1), 0.0, 0.0
                 else:
                     kind = "bo"
-                    pending = np.asarray(list(in_flight.values())).reshape(-1, space.dim)
+                    pending = np.asarray(list(in_flight.values())).reshape(-1, model.space.dim)
+                    X, J = prior.arrays(model.space.dim, seen)
+                    censored = np.concatenate([prior.censored_mask(), seen.censored_mask()])
                     suggestion = generator.suggest(
-                        *seen.arrays(space.dim), pending, q=slots, censored=seen.censored_mask()
+                        X, J, pending, q=slots, censored=censored, fixed=model.fixed
                     )
-                    points = suggestion.points
+                    points = [model.to_stage(point, space) for point in suggestion.points]
                     fit_s = suggestion.fit_s / len(points)
                     acq_s = suggestion.acq_s / len(points)
                 for point in points:
                     design = space.decode(point)
+                    x = model.encode(design)
                     trial_id = store.start_trial(
                         study=study,
                         stage=stage,
@@ -244,7 +264,7 @@ def run_stage(
                         acq_s=acq_s,
                     )
                     pool.submit(trial_id, seen.prunable(objective, prune_margin), design)
-                    in_flight[trial_id] = space.encode(design)
+                    in_flight[trial_id] = x
                     overhead[trial_id] = fit_s + acq_s
                     next_index += 1
             if pool.in_flight == 0:
@@ -273,6 +293,47 @@ def run_stage(
     finally:
         bar.close()
     return best_of_stage(store, study, stage)
+
+
+def _design(row: object) -> dict[str, float]:
+    """The full design of a stored trial row."""
+    return {p: float(getattr(row, p)) for p in ALL_PARAMS}
+
+
+@dataclass(frozen=True)
+class _ModelSpace:
+    """The space the GP of a stage works in.
+
+    Without reuse it is the stage's space. With reuse the stage's fixed parameters become
+    context dimensions: the GP models all eight parameters, so that trials of earlier stages
+    (run with other values of the now-fixed parameters) inform it, and the acquisition holds
+    the context at this stage's values (``fixed``: dimension -> unit-cube value).
+    """
+
+    space: DesignSpace
+    fixed: dict[int, float]
+
+    @classmethod
+    def create(cls, stage_space: DesignSpace, with_context: bool) -> _ModelSpace:
+        """The model space of ``stage_space``; context dimensions when ``with_context``."""
+        if not with_context:
+            return cls(stage_space, {})
+        full = DesignSpace.create(ALL_PARAMS, {}, stage_space.bounds)
+        current = full.encode(stage_space.decode(stage_space.center()))
+        fixed = {
+            full.free.index(name): float(current[full.free.index(name)])
+            for name in full.free
+            if name not in stage_space.free
+        }
+        return cls(full, fixed)
+
+    def encode(self, design: Mapping[str, float]) -> np.ndarray:
+        """A full design in the model space."""
+        return self.space.encode(design)
+
+    def to_stage(self, point: np.ndarray, stage_space: DesignSpace) -> np.ndarray:
+        """A model-space candidate as a point of the stage's space."""
+        return stage_space.encode(self.space.decode(point)) if self.fixed else point
 
 
 class _Observations:
@@ -306,9 +367,11 @@ class _Observations:
         ]
         return min(scored) if scored else math.nan
 
-    def arrays(self, dim: int) -> tuple[np.ndarray, np.ndarray]:
-        """``n x d`` designs and ``(n,)`` objectives for the GP."""
-        return np.asarray(self.X).reshape(-1, dim), np.asarray(self.J, dtype=float)
+    def arrays(self, dim: int, *more: _Observations) -> tuple[np.ndarray, np.ndarray]:
+        """``n x d`` designs and ``(n,)`` objectives for the GP (these, then ``more``)."""
+        X = [x for obs in (self, *more) for x in obs.X]
+        J = [j for obs in (self, *more) for j in obs.J]
+        return np.asarray(X).reshape(-1, dim), np.asarray(J, dtype=float)
 
     def censored_mask(self) -> np.ndarray:
         """``(n,)`` True where J is a lower bound."""
@@ -363,18 +426,45 @@ def best_of_stage(store: TrialStore, study: str, stage: int) -> StageResult:
 
 
 def stage_specs(
-    study: str, budgets: Sequence[int] | None = None, sobols: Sequence[int] | None = None
+    study: str,
+    budgets: Sequence[int] | None = None,
+    sobols: Sequence[int] | None = None,
+    n_stages: int | None = None,
 ) -> tuple[StageSpec, ...]:
-    """The stage specs of a study with budgets overridden (one value for all stages, or one
-    per stage; iterated stages cycle through the wheel and gains values)."""
+    """The specs of a study's first ``n_stages`` stages (default: its base stages) with
+    budgets and Sobol counts overridden, one value per stage.
+
+    A list shorter than the stages repeats its last value, or in the looped and iterated
+    studies the last value given for a stage of the same kind (wheel or gains). Unset, each
+    stage takes the paper's budget; its Sobol count is the paper's, except for iterated
+    stages 3+, which reuse the trials of the earlier stages of their kind and run no Sobol
+    points beyond trial 0 (the incumbent).
+    """
     check_choice("--study", study, STUDIES)
-    specs = STUDIES[study]
+    base = STUDIES[study]
+    count = len(base) if n_stages is None else n_stages
     out = []
-    for i, spec in enumerate(specs):
-        budget = budgets[min(i, len(budgets) - 1)] if budgets else spec.budget
-        n_sobol = sobols[min(i, len(sobols) - 1)] if sobols else spec.n_sobol
+    for i in range(count):
+        spec = base[i % len(base)]
+        reusing = i >= len(base)
+        budget = _per_stage(budgets, i, len(base), spec.budget)
+        if reusing and (sobols is None or i >= len(sobols)):
+            n_sobol = 0
+        else:
+            n_sobol = _per_stage(sobols, i, len(base), spec.n_sobol)
         out.append(replace(spec, budget=int(budget), n_sobol=int(n_sobol)))
     return tuple(out)
+
+
+def _per_stage(values: Sequence[int] | None, index: int, period: int, default: int) -> int:
+    """``values[index]``, else the last value for a stage of the same kind (same index modulo
+    ``period``), else the last value, else ``default``."""
+    if not values:
+        return default
+    if index < len(values):
+        return values[index]
+    same_kind = [v for i, v in enumerate(values) if i % period == index % period]
+    return same_kind[-1] if same_kind else values[-1]
 
 
 def run_study(
@@ -415,13 +505,14 @@ def run_study(
         on_stage: called with each finished stage's result.
         prune_margin: early stopping in every stage (see :func:`run_stage`); None: off.
     """
-    specs = stage_specs(study, budgets, sobols)
-    n_stages = 2 * max_cycles if study == "iterated" else len(specs)
+    n_stages = 2 * max_cycles if study == "iterated" else len(STUDIES[study])
+    specs = stage_specs(study, budgets, sobols, n_stages)
+    period = len(STUDIES[study])
     results: list[StageResult] = []
     wheel: dict[str, float] = {}
     gains: dict[str, float] = {}
     for index in range(n_stages):
-        spec = specs[index % len(specs)]
+        spec = specs[index]
         fixed = {} if spec.free == ALL_PARAMS else (gains if spec.free == WHEEL_PARAMS else wheel)
         space = DesignSpace.create(spec.free, fixed)
         start = None
@@ -442,6 +533,7 @@ def run_study(
             resume=resume,
             progress=progress,
             prune_margin=prune_margin,
+            reuse=[j + 1 for j in range(index) if index >= period and j % period == index % period],
         )
         results.append(result)
         if on_stage is not None:

@@ -18,7 +18,7 @@ BASE = ["optimize", "--study", "pull", "--budget", "2", "--sobol", "2"]
     [
         (["--study", "sideways"], "--study='sideways'"),
         (["--budget", "0"], "--budget"),
-        (["--budget", "10,20,30"], "--budget"),
+        (["--budget", "10,-5"], "--budget"),
         (["--sobol", "many"], "--sobol"),
         (["--spacing", "5"], "spacing"),
         (["--workers", "0"], "--workers"),

@@ -20,7 +20,7 @@ from optim.bo.objectives import AnalyticObjective
 from optim.bo.space import PAPER_FIXED_GAINS, PID_PARAMS, WHEEL_PARAMS, DesignSpace
 from optim.runs.executors import open_pool
 from optim.runs.store import TrialStore
-from optim.studies.stages import STUDIES, StageResult, run_study, stalled
+from optim.studies.stages import STUDIES, StageResult, run_study, stage_specs, stalled
 from rover_terrain_env.validation import ParameterError
 
 CHEAP = BOSettings(num_restarts=2, raw_samples=64, mc_samples=64, maxiter=40)
@@ -102,9 +102,9 @@ def test_abandoned_trials_count_toward_the_budget_but_never_reach_the_gp(tmp_pat
     seen: list[np.ndarray] = []
     suggest = CandidateGenerator.suggest
 
-    def spy(self, X, J, pending, q=1, censored=None):
+    def spy(self, X, J, pending, q=1, censored=None, fixed=None):
         seen.append(np.asarray(X).copy())
-        return suggest(self, X, J, pending, q=q, censored=censored)
+        return suggest(self, X, J, pending, q=q, censored=censored, fixed=fixed)
 
     monkeypatch.setattr(CandidateGenerator, "suggest", spy)
     space = DesignSpace.create(WHEEL_PARAMS)
@@ -133,9 +133,9 @@ def test_pruned_trials_are_stored_with_their_bound_and_seen_as_censored(tmp_path
     seen: list[tuple[np.ndarray, np.ndarray]] = []
     suggest = CandidateGenerator.suggest
 
-    def spy(self, X, J, pending, q=1, censored=None):
+    def spy(self, X, J, pending, q=1, censored=None, fixed=None):
         seen.append((np.asarray(J, float).copy(), np.asarray(censored, bool).copy()))
-        return suggest(self, X, J, pending, q=q, censored=censored)
+        return suggest(self, X, J, pending, q=q, censored=censored, fixed=fixed)
 
     monkeypatch.setattr(CandidateGenerator, "suggest", spy)
     with TrialStore(tmp_path / "p.db") as store, open_pool("inline", 1) as pool:
@@ -179,9 +179,9 @@ def test_scored_timeouts_reach_the_gp_with_their_finite_objective(tmp_path, monk
     seen: list[np.ndarray] = []
     suggest = CandidateGenerator.suggest
 
-    def spy(self, X, J, pending, q=1, censored=None):
+    def spy(self, X, J, pending, q=1, censored=None, fixed=None):
         seen.append(np.asarray(J, dtype=float).copy())
-        return suggest(self, X, J, pending, q=q, censored=censored)
+        return suggest(self, X, J, pending, q=q, censored=censored, fixed=fixed)
 
     monkeypatch.setattr(CandidateGenerator, "suggest", spy)
     kwargs = dict(objectives=lambda s, w: _times_out_when_small, settings=CHEAP, progress=False)
@@ -249,6 +249,60 @@ def test_iterated_study_starts_from_the_incumbent(tmp_path):
         assert incumbent[name] == results[1].best_design[name]
     # the incumbent is re-evaluated, so a later stage can only improve on it
     assert results[2].best_objective <= results[2].start_objective
+
+
+def test_per_stage_budgets_and_sobol_counts():
+    specs = stage_specs("iterated", [20, 10], None, 6)
+    assert [s.budget for s in specs] == [20, 10, 20, 10, 20, 10]
+    assert [s.n_sobol for s in specs] == [1200, 600, 0, 0, 0, 0]  # stages 3+ reuse
+    specs = stage_specs("iterated", [20, 10, 8], [8, 4, 2], 5)
+    assert [s.budget for s in specs] == [20, 10, 8, 10, 8]
+    assert [s.n_sobol for s in specs] == [8, 4, 2, 0, 0]
+    assert [s.budget for s in stage_specs("looped", [30])] == [30, 30]
+
+
+def test_iterated_stages_reuse_the_trials_of_their_kind(tmp_path, monkeypatch):
+    """Stage 3 re-optimizes the wheel with the stage-2 gains: its GP sees the stage-1 trials
+    (other gains) too, with the gains as context held at the stage's values, and it runs no
+    new Sobol points."""
+    calls: list[tuple[int, dict]] = []
+    suggest = CandidateGenerator.suggest
+
+    def spy(self, X, J, pending, q=1, censored=None, fixed=None):
+        calls.append((len(X), dict(fixed or {})))
+        return suggest(self, X, J, pending, q=q, censored=censored, fixed=fixed)
+
+    monkeypatch.setattr(CandidateGenerator, "suggest", spy)
+    objective = AnalyticObjective({**WHEEL_OPTIMUM, **GAINS_OPTIMUM})
+    with TrialStore(tmp_path / "reuse.db") as store, open_pool("inline", 1) as pool:
+        results = run_study(
+            "iterated",
+            store,
+            pool,
+            objectives=lambda s, w: objective,
+            budgets=[8, 6, 4],
+            sobols=[6, 4],
+            max_cycles=2,
+            tolerance=0.0,
+            progress=False,
+            settings=CHEAP,
+        )
+        third = store.frame("iterated", 3)
+        config = store.stage_config("iterated", 3)
+    assert config["reuse"] == [1] and store is not None
+    assert set(third["kind"]) == {"center", "bo"}
+    gains = results[1].best_design
+    for name in PID_PARAMS:
+        assert (third[name] == gains[name]).all()
+    full = DesignSpace.create(WHEEL_PARAMS + PID_PARAMS)
+    stage3 = [(n, fixed) for n, fixed in calls if fixed and n >= 8]
+    assert stage3, "stage 3 asked for no candidates with context"
+    n_seen, fixed = stage3[0]
+    assert n_seen == 8 + 1  # the eight stage-1 trials and stage 3's incumbent
+    expected = full.encode(gains)
+    assert fixed == pytest.approx(
+        {full.free.index(p): expected[full.free.index(p)] for p in PID_PARAMS}
+    )
 
 
 def test_stopping_rule():
