@@ -32,7 +32,8 @@ Weights = tuple[float, float, float]
 if TYPE_CHECKING:
     from rover_terrain_env.episode import RoverEpisode
 
-#: the episode a worker process reuses across trials (see EnvironmentObjective._episode)
+#: the episodes a worker process reuses across trials, one per spacing of one setting (see
+#: EnvironmentObjective._episode)
 _WORKER_EPISODES: dict[tuple, RoverEpisode] = {}
 
 
@@ -82,12 +83,15 @@ class EnvironmentObjective:
 
     def _episode(self) -> RoverEpisode:
         """This process's episode for these settings: built by the first trial, then reset
-        for every later one (the settled terrain is restored, not rebuilt)."""
+        for every later one (the settled terrain is restored, not rebuilt). A worker keeps one
+        terrain per spacing (a multi-fidelity study alternates them) of one setting."""
         from rover_terrain_env.episode import RoverEpisode
 
         key = (self.scenario, self.spacing, self.arch, self.max_time)
+        setting = (self.scenario, self.arch, self.max_time)
         if key not in _WORKER_EPISODES:
-            _WORKER_EPISODES.clear()  # one terrain per worker process
+            if any((k[0], k[2], k[3]) != setting for k in _WORKER_EPISODES):
+                _WORKER_EPISODES.clear()
             _WORKER_EPISODES[key] = RoverEpisode(
                 self.scenario, self.spacing, self.arch, max_time=self.max_time
             )
@@ -102,7 +106,10 @@ class AnalyticObjective:
     ``x*`` the optimum (minimum J = 0). Designs with a parameter below ``fail_below[name]``
     fail with status "flipped", like a rover that tips over. The metrics are made up from J.
     With ``prune_above`` a design whose J exceeds it is "pruned" with ``objective_bound`` the
-    threshold (as an episode stopped the moment its bound crossed it).
+    threshold (as an episode stopped the moment its bound crossed it). ``spacing`` makes it a
+    multi-fidelity stand-in: J gains ``fidelity_bias * (spacing / 0.01 - 1) * u_0``, with
+    ``u_0`` the first optimized parameter scaled to [0, 1], an error that grows with the
+    spacing and shifts the optimum, as a coarse terrain would.
 
     Args:
         optimum: the minimizing value of each parameter that J depends on.
@@ -111,6 +118,8 @@ class AnalyticObjective:
             process (a worker lost mid-evaluation), for the executor tests.
         delay_s: sleep this long per call (to stretch a campaign in a test) [s].
         prune_above: threshold of early stopping (None: off).
+        spacing: the fidelity [m] (None: exact J).
+        fidelity_bias: size of the fidelity error.
     """
 
     optimum: Mapping[str, float]
@@ -118,6 +127,8 @@ class AnalyticObjective:
     crash_once_file: str | None = None
     delay_s: float = 0.0
     prune_above: float | None = None
+    spacing: float | None = None
+    fidelity_bias: float = 0.0
 
     def __call__(self, design: Mapping[str, float]) -> dict:
         """The analytic result of ``design`` (after the configured delay or crash)."""
@@ -138,6 +149,11 @@ class AnalyticObjective:
             lo, hi = DEFAULT_BOUNDS[name]
             value += ((design[name] - target) / (hi - lo)) ** 2
         value *= 10.0
+        if self.spacing is not None:
+            name = next(iter(self.optimum))
+            lo, hi = DEFAULT_BOUNDS[name]
+            scaled = (design[name] - lo) / (hi - lo)
+            value += self.fidelity_bias * (self.spacing / 0.01 - 1.0) * scaled
         metrics = {"time_s": 1.0 + value, "rms_error_m": 0.01 * value}
         metrics.update({"mean_power_w": 20.0 + value, "side_slip_rms_rad": 0.0})
         if self.prune_above is not None and value > self.prune_above:

@@ -5,7 +5,7 @@ Usage::
     rover-crm optimize --study {pull,joint,looped,iterated} --budget N --sobol M --spacing D
         --workers K --store FILE [--scheduler ADDR] [--resume] [--seed S]
         [--failure-rule feasibility|worst|exclude] [--prune-margin F | --no-prune]
-        [--trial-timeout S] [--max-retries R]
+        [--trial-timeout S] [--max-retries R] [--fidelities D1,D2,...]
 
 ``--budget`` and ``--sobol`` take one value for every stage or a comma list per stage (e.g.
 ``2000,1000`` for looped, ``200,100,80,40`` for two iterated cycles; a shorter list repeats
@@ -41,7 +41,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add("--study", required=True, help="pull, joint, looped or iterated")
     add("--budget", default=None, help="total trials per stage, N or N1,N2 (default: paper's)")
     add("--sobol", default=None, help="Sobol trials per stage, M or M1,M2 (default: paper's)")
-    add("--spacing", default="0.02", help="particle spacing d0 [m] or preset (default 0.02)")
+    add("--spacing", default=None, help="particle spacing d0 [m] or preset (default 0.02)")
+    add(
+        "--fidelities",
+        default=None,
+        help="multi-fidelity BO over these spacings [m], e.g. 0.04,0.03,0.02; the finest is "
+        "the target (docs/optimization.md §6)",
+    )
     add("--workers", default="1", help="evaluations run in parallel (default 1)")
     add("--store", required=True, help="SQLite trial store (created if missing)")
     add("--scheduler", default=None, help="address of a running Dask scheduler")
@@ -51,9 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add("--bo", default="fast", help="fast (default: refit schedule) or full (refit always)")
     add(
         "--failure-rule",
-        default="feasibility",
+        default=None,
         help="failed designs in the BO: feasibility (default: a feasibility GP weights the "
-        "acquisition), worst (worst J imputed) or exclude (dropped)",
+        "acquisition), worst (worst J imputed; the default with --fidelities) or exclude",
     )
     add(
         "--prune-margin",
@@ -90,7 +96,6 @@ def _counts(option: str, text: str | None, lo: int) -> list[int] | None:
 def _options(args: argparse.Namespace) -> dict:
     """Validate every option before anything heavy is imported."""
     from optim.studies.stages import STUDIES
-    from rover_terrain_env.fidelity import resolve_spacing
 
     study = check_choice("--study", args.study, STUDIES)
     check_writable("--store", args.store)
@@ -101,12 +106,12 @@ def _options(args: argparse.Namespace) -> dict:
         "study": study,
         "budgets": budgets,
         "sobols": sobols,
-        "spacing": resolve_spacing(args.spacing, "--spacing"),
+        **_fidelities(args),
         "workers": check_int_range("--workers", _number("--workers", args.workers), 1, 4096),
         "seed": check_int_range("--seed", _number("--seed", args.seed), 0, 2**31 - 1),
         "executor": "dask" if args.scheduler else executor,
         "path": check_choice("--bo", args.bo, PATHS),
-        "failure_rule": check_choice("--failure-rule", args.failure_rule, FAILURE_RULES),
+        "failure_rule": _failure_rule(args),
         "prune_margin": _prune_margin(args),
         "trial_timeout_s": None
         if args.trial_timeout is None
@@ -132,6 +137,36 @@ def _options(args: argparse.Namespace) -> dict:
             "--max-time", _number("--max-time", args.max_time), 0.0, 3600.0, lo_open=True, unit="s"
         ),
     }
+
+
+def _fidelities(args: argparse.Namespace) -> dict:
+    """``spacing`` (the target) and ``fidelities`` (None at a single fidelity)."""
+    from optim.bo.fidelity import FidelityLevels
+    from rover_terrain_env.fidelity import resolve_spacing
+
+    spacing = None if args.spacing is None else resolve_spacing(args.spacing, "--spacing")
+    if args.fidelities is None:
+        return {"spacing": 0.02 if spacing is None else spacing, "fidelities": None}
+    parts = [part.strip() for part in str(args.fidelities).split(",") if part.strip()]
+    levels = FidelityLevels.create([_number("--fidelities", part) for part in parts])
+    if spacing is not None and spacing != levels.target:
+        raise ParameterError(
+            f"--spacing={args.spacing!r} differs from the target of --fidelities "
+            f"(their finest, {levels.target:g}); leave --spacing out"
+        )
+    return {"spacing": levels.target, "fidelities": levels}
+
+
+def _failure_rule(args: argparse.Namespace) -> str:
+    if args.failure_rule is None:
+        return "feasibility" if args.fidelities is None else "worst"
+    rule = check_choice("--failure-rule", args.failure_rule, FAILURE_RULES)
+    if rule == "feasibility" and args.fidelities is not None:
+        raise ParameterError(
+            "--failure-rule=feasibility has no multi-fidelity form; with --fidelities use "
+            "worst (default) or exclude"
+        )
+    return rule
 
 
 def _prune_margin(args: argparse.Namespace) -> float | None:
@@ -205,5 +240,6 @@ def run(args: argparse.Namespace) -> int:
             tolerance=options["tolerance"],
             on_stage=announce,
             prune_margin=options["prune_margin"],
+            fidelities=options["fidelities"],
         )
     return 0

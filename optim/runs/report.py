@@ -33,9 +33,9 @@ def trial_times(frame):
 
 
 def time_split(frame):
-    """Mean and total seconds per study, stage and kind: simulation vs BO overhead."""
+    """Mean and total seconds per study, stage, kind and spacing: simulation vs BO overhead."""
     done = trial_times(frame)
-    groups = done.groupby(["study", "stage", "kind"], sort=True)
+    groups = done.groupby(["study", "stage", "kind", "spacing"], sort=True)
     table = groups.agg(
         trials=("trial_id", "size"),
         sim_mean_s=("sim_wall_s", "mean"),
@@ -66,8 +66,9 @@ def best_designs(frame, top: int = 5):
 
 
 def plot_convergence(frame, path: str | Path) -> None:
-    """Objective per scored trial (dots) and best so far (line) of each study stage, failures
-    as crosses at the worst scored objective, as a PNG."""
+    """Objective per scored trial (dots, one marker per spacing when a stage has several) and
+    best so far at the stage's finest spacing (line), pruned trials at their lower bound
+    (triangles) and failures as crosses at the worst scored objective, as a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -75,17 +76,43 @@ def plot_convergence(frame, path: str | Path) -> None:
 
     stages = list(frame.groupby(["study", "stage"], sort=True))
     fig, axes = plt.subplots(len(stages), 1, figsize=(7, 2.8 * max(1, len(stages))), squeeze=False)
+    colors = {"center": "k", "sobol": "tab:gray", "bo": "tab:blue", "final": "tab:green"}
+    markers = ".sd^v"
     for ax, ((study, stage), group) in zip(axes[:, 0], stages, strict=True):
         group = group.sort_values("trial_index")
+        spacings = sorted(group["spacing"].dropna().unique(), reverse=True)
         ok = group[group["status"].isin(SCORED_STATUSES)]
-        for kind, color in (("center", "k"), ("sobol", "tab:gray"), ("bo", "tab:blue")):
-            part = ok[ok["kind"] == kind]
-            ax.plot(part["trial_index"], part["objective"], ".", ms=3, color=color, label=kind)
-        objective = group["objective"].where(group["status"].isin(SCORED_STATUSES))
+        for level, marker in zip(spacings, markers, strict=False):
+            at_level = ok[np.isclose(ok["spacing"], level)]
+            for kind, color in colors.items():
+                part = at_level[at_level["kind"] == kind]
+                label = kind if len(spacings) == 1 else f"{kind}, {100 * level:g} cm"
+                if len(part):
+                    ax.plot(
+                        part["trial_index"],
+                        part["objective"],
+                        marker,
+                        ms=3,
+                        color=color,
+                        label=label,
+                    )
+        target = min(spacings) if spacings else np.nan
+        at_target = np.isclose(group["spacing"], target) & group["status"].isin(SCORED_STATUSES)
+        objective = group["objective"].where(at_target)
         ax.plot(
             group["trial_index"], objective.cummin().ffill(), "-", color="tab:red", label="best"
         )
-        failed = group[~group["status"].isin([*SCORED_STATUSES, "pending"])]
+        pruned = group[group["status"] == "pruned"]
+        if len(pruned):
+            ax.plot(
+                pruned["trial_index"],
+                pruned["objective_bound"],
+                "v",
+                color="tab:purple",
+                ms=3,
+                label="pruned (bound)",
+            )
+        failed = group[~group["status"].isin([*SCORED_STATUSES, "pending", "pruned"])]
         if len(failed):
             ax.plot(
                 failed["trial_index"],
@@ -93,10 +120,10 @@ def plot_convergence(frame, path: str | Path) -> None:
                 "x",
                 color="tab:orange",
                 ms=4,
-                label="failed",
+                label="failed or abandoned",
             )
-        spacing = group["spacing"].iloc[0]
-        ax.set_title(f"{study} stage {stage} (spacing {spacing:g} m)")
+        levels = ", ".join(f"{d:g}" for d in spacings)
+        ax.set_title(f"{study} stage {stage} (spacing {levels} m)")
         ax.set_xlabel("trial")
         ax.set_ylabel("objective J")
         ax.legend(fontsize=7, loc="upper right")
@@ -120,7 +147,7 @@ def plot_cost(frame, path: str | Path) -> None:
     categories = [
         ("simulation only", done["sim_wall_s"].dropna()),
         ("Sobol trials", done.loc[done["kind"].isin(["center", "sobol"]), "trial_s"].dropna()),
-        ("BO trials", done.loc[done["kind"] == "bo", "trial_s"].dropna()),
+        ("BO trials", done.loc[done["kind"].isin(["bo", "final"]), "trial_s"].dropna()),
     ]
     fig, ax = plt.subplots(figsize=(7, 4))
     values = [v for _, v in categories if len(v)]

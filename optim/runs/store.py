@@ -48,7 +48,9 @@ _ADDED_COLUMNS: dict[str, str] = {
     "formula_set": "TEXT",
     "preset": "TEXT",
 }
-KINDS = ("center", "sobol", "bo")
+#: how a trial was chosen: the cube centre (or incumbent), Sobol, BO, or the final
+#: recommendation of a multi-fidelity stage evaluated at the target fidelity
+KINDS = ("center", "sobol", "bo", "final")
 
 _SCHEMA = f"""
 CREATE TABLE IF NOT EXISTS trials (

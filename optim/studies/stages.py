@@ -47,13 +47,16 @@ the design at older values) measures what the re-optimization itself gained.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from optim.bo.fidelity import CostModel, FidelityLevels, MultiFidelityGenerator
 from optim.bo.loop import BOSettings, CandidateGenerator
 from optim.bo.objectives import EnvironmentObjective, Weights, with_prune_threshold
 from optim.bo.space import ALL_PARAMS, PID_PARAMS, WHEEL_PARAMS, DesignSpace
@@ -163,6 +166,7 @@ def run_stage(
     progress: bool = True,
     prune_margin: float | None = PRUNE_MARGIN,
     reuse: Sequence[int] = (),
+    fidelities: FidelityLevels | None = None,
 ) -> StageResult:
     """Run (or continue) one stage until ``spec.budget`` trials have finished.
 
@@ -175,7 +179,7 @@ def run_stage(
         space: free and fixed parameters.
         objective: picklable ``design -> result dict`` (see :mod:`optim.bo.objectives`).
         seed: seeds the Sobol sequence and the BO.
-        spacing: fidelity recorded per trial [m].
+        spacing: fidelity of every trial [m]; with ``fidelities``, the target (their finest).
         settings: BO settings (default: the fast path).
         start: design of trial 0 (default: the centre of the cube).
         resume: continue trials already in the store (otherwise they are an error).
@@ -184,10 +188,15 @@ def run_stage(
         reuse: earlier stages of ``study`` (same scenario and weights) whose finished trials
             the GP sees too, with this stage's fixed parameters as context dimensions (see
             :class:`_ModelSpace`).
+        fidelities: multi-fidelity levels (docs/optimization.md §6): each trial runs at the
+            spacing the cost-aware acquisition picks, the objective must have a ``spacing``
+            field, and the last trial evaluates the recommendation at the target.
     """
     settings = settings or BOSettings()
     if prune_margin is not None:
         check_range("prune_margin", prune_margin, 0.0, None)
+    if fidelities is not None:
+        _check_multifidelity(fidelities, spacing, reuse, objective)
     config = {
         "scenario": spec.scenario,
         "weights": list(spec.weights),
@@ -197,31 +206,43 @@ def run_stage(
         "spacing": float(spacing),
         "failure_rule": settings.failure_rule,
         "reuse": [int(r) for r in reuse],
+        "fidelities": None if fidelities is None else fidelities.to_list(),
     }
     _check_stage_config(store, study, stage, config, resume)
     extra = {"budget": spec.budget, "bo": asdict(settings), "prune_margin": prune_margin}
     store.save_stage(study, stage, {**config, **extra})
     frame = store.frame(study, stage)
-    model = _ModelSpace.create(space, bool(reuse))
-    prior = _Observations()
+    if fidelities is None:
+        proposer: _Proposer = _SingleFidelity(space, spec, settings, seed, start, reuse)
+    else:
+        proposer = _MultiFidelity(space, spec, settings, seed, start, fidelities)
+    seen = _Observations()
+    seen.stage_spacing = float(spacing)
     for earlier in reuse:
         for row in store.frame(study, earlier).itertuples(index=False):
             if row.status != "pending":
-                x = model.encode(_design(row))
-                prior.add(x, row.status, row.objective, row.objective_bound)
-    seen = _Observations()
-    in_flight: dict[int, np.ndarray] = {}
+                proposer.prior.add(
+                    proposer.encode(_design(row), row.spacing),
+                    row.status,
+                    row.objective,
+                    row.objective_bound,
+                    row.spacing,
+                    row.sim_wall_s,
+                )
     for row in frame.itertuples(index=False):
         if row.status != "pending":
-            seen.add(model.encode(_design(row)), row.status, row.objective, row.objective_bound)
+            x = proposer.encode(_design(row), row.spacing)
+            seen.add(x, row.status, row.objective, row.objective_bound, row.spacing, row.sim_wall_s)
+    in_flight: dict[int, np.ndarray] = {}
     for row in frame.itertuples(index=False):
         if row.status == "pending":
             design = _design(row)
-            pool.submit(row.trial_id, seen.prunable(objective, prune_margin), design)
-            in_flight[row.trial_id] = model.encode(design)
+            trial_objective = proposer.objective_at(objective, row.spacing)
+            pool.submit(
+                row.trial_id, seen.prunable(trial_objective, prune_margin, row.spacing), design
+            )
+            in_flight[row.trial_id] = proposer.encode(design, row.spacing)
     next_index = len(frame)
-    sobol = space.sobol(max(spec.budget, spec.n_sobol), seed)
-    generator = CandidateGenerator(model.space.dim, settings, seed)
     bar = _progress_bar(
         spec.budget, len(frame) - len(in_flight), f"{study} stage {stage}", progress
     )
@@ -230,42 +251,28 @@ def run_stage(
     try:
         while True:
             while pool.in_flight < pool.workers and next_index < spec.budget:
+                pending = list(in_flight.values())
                 slots = min(pool.workers - pool.in_flight, spec.budget - next_index)
-                if next_index < max(spec.n_sobol, 1) or seen.scored + prior.scored < 2:
-                    kind = "center" if next_index == 0 else "sobol"
-                    if next_index == 0:
-                        x0 = space.center() if start is None else space.encode(start)
-                    else:
-                        x0 = sobol[next_index - 1]
-                    points, fit_s, acq_s = x0.reshape(1, -1), 0.0, 0.0
-                else:
-                    kind = "bo"
-                    pending = np.asarray(list(in_flight.values())).reshape(-1, model.space.dim)
-                    X, J = prior.arrays(model.space.dim, seen)
-                    censored = np.concatenate([prior.censored_mask(), seen.censored_mask()])
-                    suggestion = generator.suggest(
-                        X, J, pending, q=slots, censored=censored, fixed=model.fixed
-                    )
-                    points = [model.to_stage(point, space) for point in suggestion.points]
-                    fit_s = suggestion.fit_s / len(points)
-                    acq_s = suggestion.acq_s / len(points)
-                for point in points:
-                    design = space.decode(point)
-                    x = model.encode(design)
+                for proposal in proposer.propose(next_index, seen, pending, slots):
                     trial_id = store.start_trial(
                         study=study,
                         stage=stage,
                         trial_index=next_index,
-                        kind=kind,
-                        params=design,
-                        spacing=spacing,
+                        kind=proposal.kind,
+                        params=proposal.design,
+                        spacing=proposal.spacing,
                         seed=seed,
-                        fit_s=fit_s,
-                        acq_s=acq_s,
+                        fit_s=proposal.fit_s,
+                        acq_s=proposal.acq_s,
                     )
-                    pool.submit(trial_id, seen.prunable(objective, prune_margin), design)
-                    in_flight[trial_id] = x
-                    overhead[trial_id] = fit_s + acq_s
+                    trial_objective = proposer.objective_at(objective, proposal.spacing)
+                    pool.submit(
+                        trial_id,
+                        seen.prunable(trial_objective, prune_margin, proposal.spacing),
+                        proposal.design,
+                    )
+                    in_flight[trial_id] = proposer.encode(proposal.design, proposal.spacing)
+                    overhead[trial_id] = proposal.fit_s + proposal.acq_s
                     next_index += 1
             if pool.in_flight == 0:
                 break
@@ -281,18 +288,195 @@ def run_stage(
                     provenance=outcome.provenance,
                 )
                 x = in_flight.pop(trial_id)
-                seen.add(x, outcome.status, outcome.objective, outcome.objective_bound)
+                seen.add(
+                    x,
+                    outcome.status,
+                    outcome.objective,
+                    outcome.objective_bound,
+                    proposer.spacing_of(x, spacing),
+                    outcome.sim_wall_s,
+                )
                 spent = outcome.sim_wall_s + overhead.pop(trial_id, 0.0)
                 if math.isfinite(spent):
                     recent = [*recent, spent][-20:]
                 bar.update(1)
+                best = seen.incumbent(spacing)
                 bar.set_postfix(
-                    best=f"{seen.incumbent:.4g}" if seen.scored else "-",
+                    best=f"{best:.4g}" if math.isfinite(best) else "-",
                     s_per_trial=f"{np.mean(recent):.3g}" if recent else "-",
                 )
     finally:
         bar.close()
     return best_of_stage(store, study, stage)
+
+
+def _check_multifidelity(
+    fidelities: FidelityLevels, spacing: float, reuse: Sequence[int], objective: Callable
+) -> None:
+    if not math.isclose(spacing, fidelities.target):
+        raise ParameterError(
+            f"spacing={spacing!r} must be the target fidelity {fidelities.target!r} "
+            "(the finest of --fidelities)"
+        )
+    if reuse:
+        raise ParameterError("a multi-fidelity stage cannot reuse earlier stages' trials")
+    if not _has_field(objective, "spacing"):
+        raise ParameterError(
+            f"a multi-fidelity stage needs an objective with a spacing field, got {objective!r}"
+        )
+
+
+def _has_field(objective: object, name: str) -> bool:
+    return dataclasses.is_dataclass(objective) and name in {
+        f.name for f in dataclasses.fields(objective)
+    }
+
+
+@dataclass(frozen=True)
+class _Proposal:
+    """One trial to start: its design (all parameters), kind, spacing [m] and BO seconds."""
+
+    design: dict[str, float]
+    kind: str
+    spacing: float
+    fit_s: float = 0.0
+    acq_s: float = 0.0
+
+
+class _Proposer:
+    """What a stage runs next: trial 0, the Sobol start, then BO candidates.
+
+    ``encode`` maps a design (and its spacing) to the GP's coordinates, ``prior`` holds the
+    observations of reused stages."""
+
+    def __init__(
+        self,
+        space: DesignSpace,
+        spec: StageSpec,
+        seed: int,
+        start: Mapping[str, float] | None,
+    ) -> None:
+        self.space = space
+        self.spec = spec
+        self.start = start
+        self.sobol = space.sobol(max(spec.budget, spec.n_sobol), seed)
+        self.prior = _Observations()
+
+    def initial(self, index: int) -> tuple[np.ndarray, str]:
+        """Trial ``index`` of the space-filling start: the centre (or ``start``), then Sobol."""
+        if index == 0:
+            return (
+                self.space.center() if self.start is None else self.space.encode(self.start)
+            ), "center"
+        return self.sobol[index - 1], "sobol"
+
+    def in_start(self, index: int, seen: _Observations) -> bool:
+        """Whether trial ``index`` belongs to the start (also while the GP lacks data)."""
+        return index < max(self.spec.n_sobol, 1) or seen.scored() + self.prior.scored() < 2
+
+    def objective_at(self, objective: Callable, spacing: float) -> Callable:
+        """The objective of a trial at ``spacing`` (unchanged at a single fidelity)."""
+        return objective
+
+    def spacing_of(self, x: np.ndarray, default: float) -> float:
+        """The spacing of a trial from its GP coordinates (single fidelity: ``default``)."""
+        return default
+
+
+class _SingleFidelity(_Proposer):
+    """Every trial at the stage's spacing; BO by :class:`~optim.bo.loop.CandidateGenerator`."""
+
+    def __init__(self, space, spec, settings, seed, start, reuse) -> None:
+        super().__init__(space, spec, seed, start)
+        self.model = _ModelSpace.create(space, bool(reuse))
+        self.generator = CandidateGenerator(self.model.space.dim, settings, seed)
+
+    def encode(self, design: Mapping[str, float], spacing: float) -> np.ndarray:
+        """The GP coordinates of a design (the model space's unit cube)."""
+        return self.model.encode(design)
+
+    def propose(self, index, seen, pending, slots) -> list[_Proposal]:
+        """Up to ``slots`` trials: one of the start, or ``slots`` BO candidates."""
+        spacing = seen.stage_spacing
+        if self.in_start(index, seen):
+            point, kind = self.initial(index)
+            return [_Proposal(self.space.decode(point), kind, spacing)]
+        X, J = self.prior.arrays(self.model.space.dim, seen)
+        censored = np.concatenate([self.prior.censored_mask(), seen.censored_mask()])
+        suggestion = self.generator.suggest(
+            X,
+            J,
+            np.asarray(pending).reshape(-1, self.model.space.dim),
+            q=slots,
+            censored=censored,
+            fixed=self.model.fixed,
+        )
+        n = len(suggestion.points)
+        return [
+            _Proposal(
+                self.space.decode(self.model.to_stage(point, self.space)),
+                "bo",
+                spacing,
+                suggestion.fit_s / n,
+                suggestion.acq_s / n,
+            )
+            for point in suggestion.points
+        ]
+
+
+class _MultiFidelity(_Proposer):
+    """Trials at the levels of ``fidelities``: trial 0 at the target, Sobol points mostly at
+    the cheaper levels (every fourth at the target), BO candidates and their level by the
+    cost-aware multi-fidelity knowledge gradient, and the last trial the recommendation at the
+    target (kind "final")."""
+
+    def __init__(self, space, spec, settings, seed, start, fidelities: FidelityLevels) -> None:
+        super().__init__(space, spec, seed, start)
+        self.levels = fidelities
+        self.generator = MultiFidelityGenerator(space.dim, fidelities, settings, seed)
+
+    def encode(self, design: Mapping[str, float], spacing: float) -> np.ndarray:
+        """The design's unit-cube point with the fidelity column appended."""
+        return np.append(self.space.encode(design), self.levels.column([spacing])[0])
+
+    def spacing_of(self, x: np.ndarray, default: float) -> float:
+        """The level of a trial's GP coordinates."""
+        return self.levels.spacing(float(x[-1]))
+
+    def objective_at(self, objective: Callable, spacing: float) -> Callable:
+        """``objective`` run at ``spacing``."""
+        return dataclasses.replace(objective, spacing=float(spacing))
+
+    def _start_level(self, index: int) -> float:
+        lower = self.levels.spacings[:-1]
+        return self.levels.target if index % 4 == 0 else lower[index % len(lower)]
+
+    def propose(self, index, seen, pending, slots) -> list[_Proposal]:
+        """One trial: of the start, the final recommendation, or a BO candidate."""
+        target = self.levels.target
+        if self.in_start(index, seen) or seen.scored() < 2:
+            point, kind = self.initial(index)
+            return [_Proposal(self.space.decode(point), kind, self._start_level(index))]
+        X, J = seen.arrays(self.space.dim + 1)
+        started = time.perf_counter()
+        if index == self.spec.budget - 1:
+            point = self.generator.recommend(X, J, seen.censored_mask())
+            return [
+                _Proposal(
+                    self.space.decode(point), "final", target, 0.0, time.perf_counter() - started
+                )
+            ]
+        costs = CostModel.fit(seen.spacings, seen.walls)
+        point, level = self.generator.suggest(
+            X,
+            J,
+            costs,
+            np.asarray(pending).reshape(-1, self.space.dim + 1),
+            seen.censored_mask(),
+        )
+        return [
+            _Proposal(self.space.decode(point), "bo", level, 0.0, time.perf_counter() - started)
+        ]
 
 
 def _design(row: object) -> dict[str, float]:
@@ -337,15 +521,28 @@ class _ModelSpace:
 
 
 class _Observations:
-    """What the GP of a stage has seen: designs, J (NaN for a failure of the design; the
-    lower bound for a pruned trial) and which are censored. Abandoned trials are left out."""
+    """What the GP of a stage has seen: designs (GP coordinates), J (NaN for a failure of the
+    design; the lower bound for a pruned trial), which are censored, each trial's spacing [m]
+    and wall time [s]. Abandoned trials are left out."""
 
     def __init__(self) -> None:
         self.X: list[np.ndarray] = []
         self.J: list[float] = []
         self.censored: list[bool] = []
+        self.spacings: list[float] = []
+        self.walls: list[float] = []
+        #: the spacing of the stage's trials (single fidelity), set by :func:`run_stage`
+        self.stage_spacing = math.nan
 
-    def add(self, x: np.ndarray, status: str, objective: float, bound: float) -> None:
+    def add(
+        self,
+        x: np.ndarray,
+        status: str,
+        objective: float,
+        bound: float,
+        spacing: float,
+        wall_s: float,
+    ) -> None:
         """Record one finished trial."""
         if status in INFRASTRUCTURE_STATUSES:
             return
@@ -353,22 +550,27 @@ class _Observations:
         self.X.append(x)
         self.J.append(bound if pruned else objective if status in SCORED_STATUSES else math.nan)
         self.censored.append(pruned)
+        self.spacings.append(float(spacing))
+        self.walls.append(float(wall_s))
 
-    @property
-    def scored(self) -> int:
-        """Number of scored (uncensored, finite) observations."""
-        return sum(math.isfinite(j) and not c for j, c in zip(self.J, self.censored, strict=True))
-
-    @property
-    def incumbent(self) -> float:
-        """The best scored J (NaN before the first)."""
-        scored = [
-            j for j, c in zip(self.J, self.censored, strict=True) if math.isfinite(j) and not c
+    def _scored_at(self, spacing: float | None) -> list[float]:
+        return [
+            j
+            for j, c, d in zip(self.J, self.censored, self.spacings, strict=True)
+            if math.isfinite(j) and not c and (spacing is None or math.isclose(d, spacing))
         ]
+
+    def scored(self, spacing: float | None = None) -> int:
+        """Number of scored (uncensored, finite) observations (at ``spacing`` if given)."""
+        return len(self._scored_at(spacing))
+
+    def incumbent(self, spacing: float | None = None) -> float:
+        """The best scored J (at ``spacing`` if given; NaN before the first)."""
+        scored = self._scored_at(spacing)
         return min(scored) if scored else math.nan
 
     def arrays(self, dim: int, *more: _Observations) -> tuple[np.ndarray, np.ndarray]:
-        """``n x d`` designs and ``(n,)`` objectives for the GP (these, then ``more``)."""
+        """``n x dim`` designs and ``(n,)`` objectives for the GP (these, then ``more``)."""
         X = [x for obs in (self, *more) for x in obs.X]
         J = [j for obs in (self, *more) for j in obs.J]
         return np.asarray(X).reshape(-1, dim), np.asarray(J, dtype=float)
@@ -377,12 +579,13 @@ class _Observations:
         """``(n,)`` True where J is a lower bound."""
         return np.asarray(self.censored, dtype=bool)
 
-    def prunable(self, objective: Callable, margin: float | None) -> Callable:
-        """``objective`` with the early-stopping threshold J* + margin |J*| (unchanged before
-        ``PRUNE_AFTER_SCORED`` scored trials or with ``margin`` None)."""
-        if margin is None or self.scored < PRUNE_AFTER_SCORED:
+    def prunable(self, objective: Callable, margin: float | None, spacing: float) -> Callable:
+        """``objective`` with the early-stopping threshold J* + margin |J*|, J* the best J at
+        the trial's ``spacing``; unchanged before ``PRUNE_AFTER_SCORED`` scored trials there
+        or with ``margin`` None."""
+        if margin is None or self.scored(spacing) < PRUNE_AFTER_SCORED:
             return objective
-        best = self.incumbent
+        best = self.incumbent(spacing)
         return with_prune_threshold(objective, best + margin * abs(best))
 
 
@@ -405,16 +608,21 @@ def _check_stage_config(store: TrialStore, study: str, stage: int, config: dict,
 
 def best_of_stage(store: TrialStore, study: str, stage: int) -> StageResult:
     """The best scored trial ("ok" or "timeout") of a stage (``best_design`` None if there is
-    none), with the counts of failed, pruned and abandoned trials."""
+    none; in a multi-fidelity stage the best at the target fidelity), with the counts of
+    failed, pruned and abandoned trials."""
     frame = store.frame(study, stage)
     status = frame["status"]
-    scored = frame[status.isin(SCORED_STATUSES)]
+    config = store.stage_config(study, stage) or {}
+    at_target = frame
+    if config.get("fidelities"):
+        at_target = frame[np.isclose(frame["spacing"], config["spacing"])]
+    scored = at_target[at_target["status"].isin(SCORED_STATUSES)]
     pruned = int((status == PRUNED_STATUS).sum())
     abandoned = int(status.isin(INFRASTRUCTURE_STATUSES).sum())
     failed = int((~status.isin([*SCORED_STATUSES, "pending"])).sum()) - pruned - abandoned
     first = scored[scored["trial_index"] == 0]["objective"]
     start = float(first.iloc[0]) if len(first) else math.nan
-    row = best_trial(frame)
+    row = best_trial(at_target)
     best = (
         (None, math.nan)
         if row is None
@@ -484,6 +692,7 @@ def run_study(
     tolerance: float = 0.01,
     on_stage: Callable[[StageResult], None] | None = None,
     prune_margin: float | None = PRUNE_MARGIN,
+    fidelities: FidelityLevels | None = None,
 ) -> list[StageResult]:
     """Run a whole study (see the module docstring) and return each stage's result.
 
@@ -504,6 +713,8 @@ def run_study(
         tolerance: iterated study only: relative improvement below which it stops.
         on_stage: called with each finished stage's result.
         prune_margin: early stopping in every stage (see :func:`run_stage`); None: off.
+        fidelities: multi-fidelity levels of every stage (``spacing`` must be their finest);
+            iterated stages then do not reuse earlier trials.
     """
     n_stages = 2 * max_cycles if study == "iterated" else len(STUDIES[study])
     specs = stage_specs(study, budgets, sobols, n_stages)
@@ -533,7 +744,10 @@ def run_study(
             resume=resume,
             progress=progress,
             prune_margin=prune_margin,
-            reuse=[j + 1 for j in range(index) if index >= period and j % period == index % period],
+            reuse=[]
+            if fidelities is not None
+            else [j + 1 for j in range(index) if index >= period and j % period == index % period],
+            fidelities=fidelities,
         )
         results.append(result)
         if on_stage is not None:

@@ -31,6 +31,10 @@ BASE = ["optimize", "--study", "pull", "--budget", "2", "--sobol", "2"]
         (["--prune-margin", "0.2", "--no-prune"], "--no-prune"),
         (["--trial-timeout", "0"], "--trial-timeout"),
         (["--max-retries", "-1"], "--max-retries"),
+        (["--fidelities", "0.02"], "two distinct"),
+        (["--fidelities", "0.04,x"], "--fidelities"),
+        (["--fidelities", "0.04,0.02", "--spacing", "0.03"], "leave --spacing out"),
+        (["--fidelities", "0.04,0.02", "--failure-rule", "feasibility"], "multi-fidelity"),
         (["--arch", "tpu"], "--arch"),
     ],
 )

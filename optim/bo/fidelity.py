@@ -1,0 +1,262 @@
+"""Multi-fidelity BO over particle spacing: the fidelity levels, the cost model and the
+cost-aware candidate generator (docs/optimization.md §6).
+
+A fidelity is a particle spacing d0 [m]; the target is the finest level of the study. The GP
+takes the fidelity as one more input column, ``s = (1/d0 - 1/d_coarse) / (1/d_target -
+1/d_coarse)`` in [0, 1] (linear in resolution; s = 1 is the target), so that ``X`` below is
+``n x (d + 1)``: the unit-cube design, then s.
+
+Model: BoTorch's ``SingleTaskMultiFidelityGP`` (a Matern-5/2 kernel over the design times
+the linear truncated fidelity kernel over s), hyperparameters fitted at every call.
+Acquisition: the multi-fidelity knowledge gradient (``qMultiFidelityKnowledgeGradient``): the
+expected gain in the best posterior mean *at the target fidelity* from one more evaluation at
+(x, s), divided by the cost of that evaluation (``InverseCostWeightedUtility``), maximized over
+x for each level s (``optimize_acqf_mixed``). The cost is :class:`CostModel`, fitted to the
+measured episode wall times. Recommendations are the maximizer of the posterior mean at the
+target fidelity, and studies evaluate them there.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from optim.bo.loop import BOSettings, censored_mean, fit_model, training_data
+from rover_terrain_env.validation import ParameterError
+
+#: exponent of the cost power law before two levels have measurements: particles grow like
+#: d0^-3 and SPH steps per simulated second like d0^-1 (docs/scenarios.md §9)
+PRIOR_COST_EXPONENT = 4.0
+
+
+@dataclass(frozen=True)
+class FidelityLevels:
+    """The particle spacings of a multi-fidelity study, coarse to fine; the last is the target."""
+
+    spacings: tuple[float, ...]
+
+    @classmethod
+    def create(cls, spacings: Sequence[float]) -> FidelityLevels:
+        """Validate (each a valid spacing, at least two distinct) and sort coarse to fine."""
+        from rover_terrain_env.fidelity import resolve_spacing
+
+        values = sorted({resolve_spacing(s, "--fidelities") for s in spacings}, reverse=True)
+        if len(values) < 2:
+            raise ParameterError(
+                f"--fidelities={list(spacings)!r} needs at least two distinct spacings"
+            )
+        return cls(tuple(values))
+
+    @property
+    def target(self) -> float:
+        """The finest spacing [m]: where recommendations are evaluated."""
+        return self.spacings[-1]
+
+    def column(self, spacings: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The GP's fidelity input s in [0, 1] of each spacing [m]."""
+        inverse = 1.0 / np.asarray(spacings, dtype=float)
+        coarse, fine = 1.0 / self.spacings[0], 1.0 / self.target
+        return (inverse - coarse) / (fine - coarse)
+
+    def spacing(self, s: float) -> float:
+        """The level nearest to fidelity input ``s`` [m]."""
+        return min(self.spacings, key=lambda d: abs(float(self.column([d])[0]) - s))
+
+    def to_list(self) -> list[float]:
+        """JSON-able (stored with the stage configuration)."""
+        return list(self.spacings)
+
+
+@dataclass(frozen=True)
+class CostModel:
+    """Seconds of one episode as a power law of resolution: ``c = exp(a) (1 / d0)^p``.
+
+    Fitted by least squares to the log of the median measured wall time per level; with
+    measurements at one level only, ``p`` is :data:`PRIOR_COST_EXPONENT` and ``a`` matches
+    that level; with none, ``c = (0.02 / d0)^p`` (one unit at 2 cm): only the ratios between
+    levels matter to the acquisition.
+    """
+
+    log_scale: float
+    exponent: float
+
+    @classmethod
+    def fit(cls, spacings: Sequence[float], seconds: Sequence[float]) -> CostModel:
+        """The model of these measurements (non-finite or non-positive times are ignored)."""
+        pairs = [
+            (float(d), float(t))
+            for d, t in zip(spacings, seconds, strict=True)
+            if math.isfinite(t) and t > 0
+        ]
+        levels = sorted({d for d, _ in pairs})
+        x = np.log([1.0 / d for d in levels])
+        y = np.log([float(np.median([t for d2, t in pairs if d2 == d])) for d in levels])
+        if len(levels) >= 2:
+            exponent, log_scale = np.polyfit(x, y, 1)
+            return cls(float(log_scale), float(exponent))
+        if len(levels) == 1:
+            return cls(float(y[0] - PRIOR_COST_EXPONENT * x[0]), PRIOR_COST_EXPONENT)
+        return cls(-PRIOR_COST_EXPONENT * math.log(1.0 / 0.02), PRIOR_COST_EXPONENT)
+
+    def seconds(self, spacings: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Predicted wall time [s] of an episode at each spacing [m]."""
+        inverse = 1.0 / np.asarray(spacings, dtype=float)
+        return np.exp(self.log_scale + self.exponent * np.log(inverse))
+
+
+class MultiFidelityGenerator:
+    """Proposes (design, spacing) pairs by the cost-aware multi-fidelity knowledge gradient.
+
+    Args:
+        dim: free design dimensions ``d`` (the GP input has ``d + 1`` columns).
+        levels: the fidelity levels.
+        settings: restarts, raw samples, MC samples (fantasies), iterations and the failure
+            rule ("worst" or "exclude"; the feasibility model has no multi-fidelity form here).
+        seed: seeds the fantasies and the optimizer.
+    """
+
+    def __init__(
+        self, dim: int, levels: FidelityLevels, settings: BOSettings, seed: int = 0
+    ) -> None:
+        if settings.failure_rule == "feasibility":
+            raise ParameterError(
+                "failure_rule='feasibility' has no multi-fidelity form; use worst or exclude"
+            )
+        self.dim = int(dim)
+        self.levels = levels
+        self.settings = settings
+        self.seed = int(seed)
+
+    def _model(self, X: np.ndarray, J: np.ndarray, censored: np.ndarray | None):
+        """The multi-fidelity GP on ``n x (d + 1)`` inputs (failure rule and censored
+        imputation as in :mod:`optim.bo.loop`)."""
+        import torch
+
+        Xt, Jt, ct = training_data(X, J, self.settings.failure_rule, censored)
+        model = self._fitted(Xt[~ct], Jt[~ct])
+        if ct.any():
+            with torch.no_grad():
+                posterior = model.posterior(torch.as_tensor(Xt[ct], dtype=torch.float64))
+            mean = -posterior.mean.numpy().reshape(-1)
+            std = posterior.variance.clamp_min(0.0).sqrt().numpy().reshape(-1)
+            Jt = Jt.copy()
+            Jt[ct] = censored_mean(mean, std, Jt[ct])
+            model = self._fitted(Xt, Jt)
+        return model
+
+    def _fitted(self, X: np.ndarray, J: np.ndarray):
+        import torch
+        from botorch.models import SingleTaskMultiFidelityGP
+        from botorch.models.transforms import Standardize
+
+        train_X = torch.as_tensor(X, dtype=torch.float64)
+        train_Y = -torch.as_tensor(J, dtype=torch.float64).reshape(-1, 1)
+        model = SingleTaskMultiFidelityGP(
+            train_X, train_Y, data_fidelities=[self.dim], outcome_transform=Standardize(m=1)
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # fit restarts on L-BFGS line-search stops
+            fit_model(model, self.settings.fit_maxiter)
+        model.requires_grad_(False)
+        return model
+
+    def _target_maximum(self, model):
+        """The design maximizing the posterior mean at the target fidelity, and that mean."""
+        import torch
+        from botorch.acquisition import FixedFeatureAcquisitionFunction, PosteriorMean
+        from botorch.optim import optimize_acqf
+
+        d = self.dim
+        mean_at_target = FixedFeatureAcquisitionFunction(
+            PosteriorMean(model), d=d + 1, columns=[d], values=[1.0]
+        )
+        bounds = torch.stack([torch.zeros(d), torch.ones(d)]).to(torch.float64)
+        x, value = optimize_acqf(
+            mean_at_target,
+            bounds,
+            q=1,
+            num_restarts=self.settings.num_restarts,
+            raw_samples=self.settings.raw_samples,
+            options={"batch_limit": 5, "maxiter": self.settings.maxiter},
+        )
+        return x.detach().reshape(-1).numpy(), value.detach()
+
+    def recommend(
+        self, X: np.ndarray, J: np.ndarray, censored: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The ``(d,)`` design the GP expects best at the target fidelity."""
+        import torch
+
+        torch.manual_seed(self.seed)
+        return self._target_maximum(self._model(X, J, censored))[0]
+
+    def suggest(
+        self,
+        X: np.ndarray,
+        J: np.ndarray,
+        costs: CostModel,
+        pending: np.ndarray | None = None,
+        censored: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, float]:
+        """The next ``(d,)`` design and its spacing [m].
+
+        Args:
+            X: ``n x (d + 1)`` evaluated designs with their fidelity column.
+            J: ``(n,)`` objectives (NaN: failure of the design).
+            costs: the episode cost model.
+            pending: ``p x (d + 1)`` designs being evaluated now.
+            censored: ``(n,)`` True where J is a lower bound.
+        """
+        import torch
+        from botorch.acquisition import qMultiFidelityKnowledgeGradient
+        from botorch.acquisition.cost_aware import InverseCostWeightedUtility
+        from botorch.acquisition.utils import project_to_target_fidelity
+        from botorch.models.deterministic import GenericDeterministicModel
+        from botorch.optim import optimize_acqf_mixed
+
+        scored = int((np.isfinite(J) & ~(censored if censored is not None else False)).sum())
+        if scored < 2:
+            raise ValueError(f"BO needs at least 2 scored observations, got {scored}")
+        rng = np.random.default_rng([self.seed, len(J)])
+        torch.manual_seed(int(rng.integers(2**31)))
+        d = self.dim
+        model = self._model(np.asarray(X, float), np.asarray(J, float), censored)
+        _, current = self._target_maximum(model)
+        levels = self.levels
+
+        def seconds(Z: torch.Tensor) -> torch.Tensor:
+            s = Z[..., d:]
+            inverse = 1.0 / levels.spacings[0] + s * (
+                1.0 / levels.target - 1.0 / levels.spacings[0]
+            )
+            return torch.exp(costs.log_scale + costs.exponent * torch.log(inverse))
+
+        utility = InverseCostWeightedUtility(cost_model=GenericDeterministicModel(seconds))
+        acquisition = qMultiFidelityKnowledgeGradient(
+            model=model,
+            num_fantasies=max(4, self.settings.mc_samples // 8),
+            current_value=current,
+            cost_aware_utility=utility,
+            project=lambda Z: project_to_target_fidelity(Z, d=d + 1, target_fidelities={d: 1.0}),
+            X_pending=None
+            if pending is None or not len(pending)
+            else torch.as_tensor(pending, dtype=torch.float64),
+        )
+        bounds = torch.stack([torch.zeros(d + 1), torch.ones(d + 1)]).to(torch.float64)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # line-search stops on flat regions
+            candidate, _ = optimize_acqf_mixed(
+                acquisition,
+                bounds,
+                q=1,
+                num_restarts=self.settings.num_restarts,
+                raw_samples=self.settings.raw_samples,
+                fixed_features_list=[{d: float(s)} for s in levels.column(levels.spacings)],
+                options={"batch_limit": 5, "maxiter": self.settings.maxiter},
+            )
+        point = candidate.detach().reshape(-1).numpy()
+        return point[:d], levels.spacing(float(point[d]))

@@ -1,0 +1,109 @@
+"""Multi-fidelity BO: levels, the cost model, and a stage that picks its spacings by the
+cost-aware knowledge gradient, on an analytic objective whose error grows with the spacing."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from optim.bo.fidelity import CostModel, FidelityLevels, MultiFidelityGenerator
+from optim.bo.loop import BOSettings
+from optim.bo.objectives import AnalyticObjective
+from optim.runs.executors import open_pool
+from optim.runs.store import TrialStore
+from optim.studies.stages import run_study
+from rover_terrain_env.validation import ParameterError
+
+CHEAP = BOSettings(failure_rule="worst", num_restarts=1, raw_samples=16, mc_samples=32, maxiter=15)
+WHEEL_OPTIMUM = {"r_o": 0.09, "w_r": 1.0, "g_r": 0.2, "n_g": 9, "alpha_g": 100.0}
+
+
+def test_levels_map_resolution_linearly_onto_the_unit_interval():
+    levels = FidelityLevels.create([0.02, 0.04, 0.03])
+    assert levels.spacings == (0.04, 0.03, 0.02) and levels.target == 0.02
+    np.testing.assert_allclose(levels.column(levels.spacings), [0.0, 1.0 / 3.0, 1.0])
+    assert levels.spacing(0.9) == 0.02 and levels.spacing(0.1) == 0.04
+    with pytest.raises(ParameterError, match="two distinct"):
+        FidelityLevels.create([0.02, 0.02])
+    with pytest.raises(ParameterError, match="fidelities"):
+        FidelityLevels.create([0.02, 5.0])
+
+
+def test_the_cost_model_recovers_a_power_law_and_falls_back_to_the_prior():
+    spacings = [0.04, 0.04, 0.03, 0.02, 0.02]
+    seconds = [5.0 * (1.0 / d) ** 3.5 for d in spacings]
+    fitted = CostModel.fit(spacings, seconds)
+    assert fitted.exponent == pytest.approx(3.5, rel=1e-9)
+    np.testing.assert_allclose(fitted.seconds([0.015]), 5.0 * (1 / 0.015) ** 3.5, rtol=1e-9)
+    one_level = CostModel.fit([0.04, 0.04], [10.0, 12.0])
+    assert one_level.exponent == 4.0
+    assert one_level.seconds([0.02])[0] == pytest.approx(11.0 * 16.0)
+    assert CostModel.fit([], []).seconds([0.04])[0] == pytest.approx(1.0 / 16.0)
+
+
+@dataclass(frozen=True)
+class _CostlyWhenFine:
+    """The analytic bowl with a fidelity error, and a wall time that grows like d0^-4 (2 ms
+    at 4 cm, 32 ms at 2 cm), as episodes do."""
+
+    spacing: float = 0.02
+
+    def __call__(self, design):
+        time.sleep(0.002 * (0.04 / self.spacing) ** 4)
+        bowl = AnalyticObjective(WHEEL_OPTIMUM, spacing=self.spacing, fidelity_bias=0.5)
+        return bowl(design)
+
+
+def test_a_multifidelity_stage_spends_on_cheap_levels_and_recommends_at_the_target(tmp_path):
+    levels = FidelityLevels.create([0.04, 0.02])
+    with TrialStore(tmp_path / "mf.db") as store, open_pool("inline", 1) as pool:
+        (result,) = run_study(
+            "pull",
+            store,
+            pool,
+            objectives=lambda s, w: _CostlyWhenFine(),
+            spacing=0.02,
+            budgets=[16],
+            sobols=[8],
+            settings=CHEAP,
+            progress=False,
+            fidelities=levels,
+        )
+        frame = store.frame("pull", 1).sort_values("trial_index")
+        config = store.stage_config("pull", 1)
+    assert config["fidelities"] == [0.04, 0.02]
+    assert len(frame) == 16 and set(frame["spacing"]) <= {0.04, 0.02}
+    first, last = frame.iloc[0], frame.iloc[-1]
+    assert (first["kind"], first["spacing"]) == ("center", 0.02)
+    assert (last["kind"], last["spacing"]) == ("final", 0.02)
+    start = frame[frame["kind"] == "sobol"]
+    assert (start["spacing"] == 0.04).sum() > (start["spacing"] == 0.02).sum()
+    bo = frame[frame["kind"] == "bo"]
+    assert len(bo) == 7 and (bo["spacing"] == 0.04).any()  # cheap levels are used
+    target = frame[(frame["spacing"] == 0.02) & (frame["status"] == "ok")]
+    assert result.best_objective == target["objective"].min()
+    assert result.best_objective < frame.iloc[0]["objective"]  # better than the centre
+    assert math.isfinite(last["objective"])
+
+
+def test_multifidelity_needs_an_objective_with_a_spacing_and_a_matching_target(tmp_path):
+    levels = FidelityLevels.create([0.04, 0.02])
+    kwargs = dict(budgets=[4], sobols=[2], settings=CHEAP, progress=False, fidelities=levels)
+    with TrialStore(tmp_path / "bad.db") as store, open_pool("inline", 1) as pool:
+        with pytest.raises(ParameterError, match="spacing field"):
+            run_study("pull", store, pool, objectives=lambda s, w: print, spacing=0.02, **kwargs)
+        with pytest.raises(ParameterError, match="target fidelity"):
+            run_study(
+                "pull",
+                store,
+                pool,
+                objectives=lambda s, w: _CostlyWhenFine(),
+                spacing=0.03,
+                **kwargs,
+            )
+    with pytest.raises(ParameterError, match="feasibility"):
+        MultiFidelityGenerator(5, levels, BOSettings())
