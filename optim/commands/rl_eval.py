@@ -1,8 +1,13 @@
-"""``rover-crm rl-eval``: a trained policy against the PID on the same held-out seeds.
+"""``rover-crm rl-eval``: trained policies against PID baselines on the same held-out seeds.
 
-Writes ``summary.md`` and ``summary.csv`` (per controller: mean and std of time, RMS cross-track
-error, power and objective over the ok episodes), ``episodes.csv`` (one row per episode) and
-``trajectories.png`` (path and both tracks) into ``--out``, and prints the Markdown table.
+Give one policy per training seed (``rl-eval RUN_A RUN_B RUN_C``). The baselines are the PID
+with the default (or ``--pid``) gains and, with ``--store``/``--study``, the BO-tuned gains with
+the wheel they were tuned with; ``--equal-budget`` adds each policy's checkpoint at the
+simulated time the BO spent tuning them. Writes into ``--out``: ``summary.md``/``.csv`` (per
+controller: mean and std of time, RMS cross-track error, power and J over the ok episodes),
+``paired.md``/``.csv`` (policy minus baseline over the same seeds, with bootstrap 95 %
+intervals), ``budget.md`` (simulated seconds of RL training and of the BO), ``episodes.csv``
+and ``trajectories.png``; prints the three tables (docs/results.md §3).
 """
 
 from __future__ import annotations
@@ -27,7 +32,10 @@ HELP = (
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``rl-eval``."""
     parser.add_argument(
-        "policy", help="policy.zip of an rl-train run, a checkpoint zip, or a run directory"
+        "policy",
+        nargs="+",
+        help="policy.zip of an rl-train run, a checkpoint zip, or a run directory; several "
+        "(one per training seed) pool in the paired table",
     )
     parser.add_argument(
         "--scenario", default="sine", help=f"{' or '.join(RL_SCENARIOS)} (default: sine)"
@@ -46,15 +54,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=0,
         help="first held-out seed index; seeds are 2**31 + seed_start + k (default: 0)",
     )
-    gains = parser.add_mutually_exclusive_group()
-    gains.add_argument(
+    parser.add_argument(
         "--pid", default=None, help="baseline gains kp=..,ki=..,kd=.. (default: 5.5/0/1)"
     )
-    gains.add_argument(
-        "--store", default=None, help="campaign store (SQLite) to take the best gains from"
+    parser.add_argument(
+        "--store", default=None, help="campaign store (SQLite) with BO-tuned gains (a baseline)"
     )
     parser.add_argument(
-        "--study", default=None, help="study in --store whose best trial gives the gains"
+        "--study", default=None, help="study in --store whose last gains stage gives them"
+    )
+    parser.add_argument(
+        "--equal-budget",
+        action="store_true",
+        help="also evaluate each policy's checkpoint at the BO's simulated time (needs --store)",
     )
     parser.add_argument(
         "--spacing", default=None, help="particle spacing [m] or preset (default: the policy's)"
@@ -89,33 +101,68 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
 
-def _baseline_gains(args: argparse.Namespace) -> dict[str, float]:
-    from optim.rl.compare import best_pid_from_store
+def _baselines(args: argparse.Namespace) -> list:
+    from optim.rl.compare import PIDBaseline, tuned_baseline
     from rover_terrain_env.control import PIDGains
 
     if (args.store is None) != (args.study is None):
         raise ParameterError("--store and --study go together; give both or neither")
+    if args.equal_budget and args.store is None:
+        raise ParameterError("--equal-budget needs --store and --study (the BO's budget)")
+    gains = PIDGains.from_dict(parse_key_values("--pid", args.pid or "")).to_dict()
+    source = "--pid" if args.pid else "default gains"
+    baselines = [PIDBaseline("pid", gains, source=source)]
     if args.store is not None:
-        return best_pid_from_store(args.store, args.study)
-    return PIDGains.from_dict(parse_key_values("--pid", args.pid or "")).to_dict()
+        baselines.append(tuned_baseline(args.store, args.study))
+    return baselines
+
+
+def _policies(args: argparse.Namespace, baselines: list) -> list:
+    """``(label, TrainedPolicy)`` per policy path, and at equal budget its checkpoint."""
+    from pathlib import Path
+
+    from optim.rl.train import TrainedPolicy, checkpoint_within, run_directory
+
+    paths = list(args.policy)
+    policies = []
+    for path in paths:
+        label = "rl" if len(paths) == 1 else f"rl {run_directory(path).name}"
+        policies.append((label, TrainedPolicy(path)))
+    if args.equal_budget:
+        budget_s = max(b.simulated_s for b in baselines)
+        for (label, policy), path in zip(list(policies), paths, strict=True):
+            steps = int(budget_s / policy.args.control_period)
+            found = checkpoint_within(Path(run_directory(path)) / "checkpoints", steps)
+            if found is None:
+                raise ParameterError(
+                    f"--equal-budget: {path!r} has no checkpoint within {steps} env steps "
+                    f"({budget_s:.4g} simulated s)"
+                )
+            policies.append((f"{label} @ {found.timesteps} steps", TrainedPolicy(found.model)))
+    return policies
 
 
 def run(args: argparse.Namespace) -> int:
-    """Evaluate both controllers, write the table, CSVs and figure, print the table."""
+    """Evaluate every controller, write the tables, CSVs and figure, print the tables."""
+    import pandas as pd
+
     from optim.rl.compare import (
+        budget_markdown,
         compare,
         episodes_frame,
+        paired_differences,
+        paired_markdown,
         plot_trajectories,
         summary_frame,
         summary_markdown,
     )
-    from optim.rl.train import TrainedPolicy, held_out_seeds, run_directory
+    from optim.rl.train import held_out_seeds, run_directory
     from rover_terrain_env.fidelity import resolve_spacing
     from rover_terrain_env.inputs import as_study_wheel
 
     scenario = check_choice("--scenario", args.scenario, RL_SCENARIOS)
     out = check_writable(
-        "--out", args.out or run_directory(args.policy) / f"eval_{scenario}", folder=True
+        "--out", args.out or run_directory(args.policy[0]) / f"eval_{scenario}", folder=True
     )
     seeds = held_out_seeds(args.episodes, start=args.seed_start)
     wheel = None
@@ -124,17 +171,17 @@ def run(args: argparse.Namespace) -> int:
         as_study_wheel(wheel)
     if args.path_seed is not None:
         check_int_range("--path-seed", args.path_seed, 0, 2**31 - 1)
-    gains = _baseline_gains(args)
     spacing = None if args.spacing is None else resolve_spacing(args.spacing, "--spacing")
     if args.arch is not None:
         check_choice("--arch", args.arch, ("cpu", "cuda", "auto"))
-    policy = TrainedPolicy(args.policy)
+    baselines = _baselines(args)
+    policies = _policies(args, baselines)
     records = compare(
-        policy,
+        policies,
         scenario,
         seeds,
+        baselines=baselines,
         wheel=wheel,
-        pid=gains,
         spacing=spacing,
         max_episode_time=args.max_episode_time,
         arch=args.arch,
@@ -147,19 +194,33 @@ def run(args: argparse.Namespace) -> int:
     episodes = episodes_frame(records)
     summary = summary_frame(episodes)
     first = episodes.iloc[0]
+    gains = {b.label: ",".join(f"{k}={v:g}" for k, v in b.gains.items()) for b in baselines}
     summary = summary.assign(
         scenario=scenario,
         spacing=first["spacing"],
         seeds=" ".join(str(seed) for seed in seeds),
-        pid=",".join(f"{key}={value:g}" for key, value in gains.items()),
-        policy=str(args.policy),
+        pid=[gains.get(c, "") for c in summary["controller"]],
+        policy=" ".join(str(p) for p in args.policy),
         version=first["version"],
     )
-    table = summary_markdown(summary)
+    paired = pd.concat(
+        [
+            paired_differences(episodes, [label for label, _ in policies], b.label)
+            for b in baselines
+        ],
+        ignore_index=True,
+    )
+    tables = [
+        summary_markdown(summary),
+        paired_markdown(paired),
+        budget_markdown(policies, baselines),
+    ]
     episodes.to_csv(out / "episodes.csv", index=False)
     summary.to_csv(out / "summary.csv", index=False)
-    (out / "summary.md").write_text(table)
+    paired.to_csv(out / "paired.csv", index=False)
+    for name, table in zip(("summary.md", "paired.md", "budget.md"), tables, strict=True):
+        (out / name).write_text(table)
     plot_trajectories(records, out / "trajectories.png")
-    print(table, end="")
+    print("\n".join(tables), end="")
     print(f"written: {out}", file=sys.stderr)
     return 0

@@ -1,10 +1,17 @@
-"""Compare a trained steering policy with the PID path follower on the same episodes.
+"""Compare trained steering policies with PID path followers on the same held-out episodes.
 
-Both controllers run through ``RoverCRM-v0`` with the same reset seeds, so they see the same
-path (a racetrack is drawn from the seed), soil and wheel: the PID is the env in ``pid`` mode
-with a zero residual (pure PID), the policy acts in the mode it was trained in. Metrics are the
-env's end-of-episode :class:`~rover_terrain_env.episode.EpisodeResult`, so the objective J here is
-the BO objective.
+Every controller runs through ``RoverCRM-v0`` with the same reset seeds, so that each seed is
+one episode (path, soil) seen by all of them: a PID baseline is the env in ``pid`` mode with a
+zero residual (pure PID), a policy acts in the mode it was trained in. With a randomized path
+distribution in training (sine amplitude and periods, racetracks), the held-out seeds
+(:func:`optim.rl.train.held_out_seeds`, above every training seed) draw paths no training
+episode saw. Metrics are the env's end-of-episode
+:class:`~rover_terrain_env.episode.EpisodeResult`, so J here is the BO objective.
+
+The comparison (docs/results.md §3): per-controller means over the episodes that reached the
+goal ("ok"), and paired differences (policy minus baseline) over the seeds where both did, with
+percentile bootstrap 95 % confidence intervals that resample seeds (all policies of a seed
+together, so that several training seeds pool without counting a path twice).
 """
 
 from __future__ import annotations
@@ -22,6 +29,7 @@ from optim.rl.config import ENV_ID, RL_SCENARIOS
 from optim.rl.train import TrainedPolicy
 from optim.runs.store import nan_if_none
 from rover_terrain_env._version import __version__
+from rover_terrain_env.metrics import SCORED_STATUSES
 from rover_terrain_env.scenarios import scenario_names
 from rover_terrain_env.validation import ParameterError, check_choice
 
@@ -32,7 +40,29 @@ METRICS: dict[str, str] = {
     "mean_power_w": "mean power [W]",
     "objective": "objective J",
 }
-CONTROLLERS = ("rl", "pid")
+#: bootstrap resamples of the paired confidence intervals
+BOOTSTRAP_RESAMPLES = 10_000
+
+
+@dataclass(frozen=True)
+class PIDBaseline:
+    """A PID controller to compare with: its label, gains, and the wheel it runs with.
+
+    Attributes:
+        label: the controller's name in the tables.
+        gains: ``{"kp", "ki", "kd"}``.
+        wheel: the wheel design (None: the policy's training wheel).
+        source: where the gains came from (default gains, or store, study, stage and trial).
+        episodes: BO episodes that tuned them (0 for given gains).
+        simulated_s: simulated seconds of those episodes [s].
+    """
+
+    label: str
+    gains: dict[str, float]
+    wheel: dict[str, float] | None = None
+    source: str = "given gains"
+    episodes: int = 0
+    simulated_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -84,12 +114,12 @@ def run_episode(
 
 
 def compare(
-    policy: TrainedPolicy,
+    policies: Sequence[tuple[str, TrainedPolicy]],
     scenario: str,
     seeds: Sequence[int],
     *,
+    baselines: Sequence[PIDBaseline] = (PIDBaseline("pid", {"kp": 5.5, "ki": 0.0, "kd": 1.0}),),
     wheel: Mapping[str, float] | None = None,
-    pid: Mapping[str, float] | None = None,
     spacing: float | None = None,
     max_episode_time: float | None = None,
     arch: str | None = None,
@@ -98,21 +128,23 @@ def compare(
     amplitude: float | None = None,
     progress: bool = False,
 ) -> list[EpisodeRecord]:
-    """Evaluate ``policy`` and the PID on the same ``seeds``; RL then PID for each seed.
+    """Evaluate every policy and baseline on the same ``seeds``.
 
     Args:
-        policy: the trained policy (its run's Args give control mode, control period, gains).
+        policies: ``(label, policy)`` pairs; their runs must share the env settings (path
+            randomization, spacing, control period...), else a seed would not be one episode.
         scenario: one of ``RL_SCENARIOS`` (the registry's steering tasks).
         seeds: env reset seeds (use :func:`optim.rl.train.held_out_seeds` for held-out ones).
-        wheel: wheel design keys, over the policy's training wheel.
-        pid: PID gains of the baseline (default: 5.5 / 0 / 1); the policy keeps its own.
+        baselines: the PID controllers (default: the paper's gains 5.5 / 0 / 1).
+        wheel: wheel design keys over the policies' training wheel (baselines with their own
+            wheel keep it).
         spacing: particle spacing [m] (default: the training fidelity).
         max_episode_time: time limit [s] (default: the policy's, else the scenario's).
         arch: Taichi backend (default: the policy's).
         randomize: draw the training soil randomization (default: the scenario's soil).
         path_seed: fixed path seed (a racetrack); None draws it from each reset seed.
-        amplitude: sine amplitude [m] (default: the paper's 0.2 m).
-        progress: show a tqdm bar over episodes.
+        amplitude: sine amplitude [m] (default: the training distribution, else 0.2 m).
+        progress: show a tqdm bar over seeds.
     """
     import gymnasium as gym
     from tqdm.auto import tqdm
@@ -121,8 +153,9 @@ def compare(
     from rover_terrain_env.control import PIDGains
 
     check_choice("scenario", scenario, RL_SCENARIOS)
-    train = policy.args
-    kwargs = train.env_kwargs(scenario)
+    if not policies:
+        raise ParameterError("policies must hold at least one trained policy")
+    kwargs = _shared_env_kwargs(policies, scenario)
     if spacing is not None:
         kwargs["spacing"] = spacing
     if max_episode_time is not None:
@@ -139,25 +172,61 @@ def compare(
                 f"amplitude={amplitude!r} applies to scenario {', '.join(takes_amplitude)} only"
             )
         kwargs["scenario_overrides"] = {"amplitude": amplitude}
-    rl_options = train.design_options()
+        kwargs["path_randomization"] = None
+    design = policies[0][1].args.design_options()
     if wheel is not None:
-        rl_options["wheel"] = {**rl_options.get("wheel", {}), **wheel}
-    pid_options = {**rl_options, "pid": PIDGains.from_dict(pid or {}).to_dict()}
-    rl_env = gym.make(ENV_ID, **kwargs)
-    pid_env = rl_env if train.control == "pid" else gym.make(ENV_ID, **{**kwargs, "control": "pid"})
+        design["wheel"] = {**design.get("wheel", {}), **wheel}
+    controllers: list[tuple[str, Any, Callable, dict]] = []
+    envs: dict[str, Any] = {}
 
-    def zero(_obs: np.ndarray) -> np.ndarray:
-        return np.zeros(pid_env.action_space.shape, dtype=np.float32)
+    def env_for(control: str) -> Any:
+        if control not in envs:
+            envs[control] = gym.make(ENV_ID, **{**kwargs, "control": control})
+        return envs[control]
 
+    for label, policy in policies:
+        controllers.append((label, env_for(policy.control), policy.act, design))
+    for baseline in baselines:
+        options = {**design, "pid": PIDGains.from_dict(baseline.gains).to_dict()}
+        if baseline.wheel is not None:
+            options["wheel"] = dict(baseline.wheel)
+        env = env_for("pid")
+        zero = _zero_action(env.action_space.shape)
+        controllers.append((baseline.label, env, zero, options))
     records = []
     try:
         for seed in tqdm(list(seeds), desc="rl-eval", unit="seed", disable=not progress):
-            records.append(run_episode(rl_env, policy.act, seed, rl_options, "rl"))
-            records.append(run_episode(pid_env, zero, seed, pid_options, "pid"))
+            for label, env, act, options in controllers:
+                records.append(run_episode(env, act, seed, options, label))
     finally:
-        rl_env.close()
-        pid_env.close()
+        for env in envs.values():
+            env.close()
     return records
+
+
+def _zero_action(shape: tuple[int, ...]) -> Callable[[np.ndarray], np.ndarray]:
+    def zero(_obs: np.ndarray) -> np.ndarray:
+        return np.zeros(shape, dtype=np.float32)
+
+    return zero
+
+
+def _shared_env_kwargs(policies: Sequence[tuple[str, TrainedPolicy]], scenario: str) -> dict:
+    """The env kwargs every policy was trained with (less the control mode), or an error."""
+    settings = []
+    for label, policy in policies:
+        kwargs = policy.args.env_kwargs(scenario)
+        kwargs.pop("control")
+        settings.append((label, kwargs))
+    first_label, first = settings[0]
+    for label, kwargs in settings[1:]:
+        differ = sorted(k for k in first if first[k] != kwargs.get(k))
+        if differ:
+            raise ParameterError(
+                f"policies {first_label!r} and {label!r} were trained with other env settings "
+                f"({', '.join(differ)}); a seed would not be the same episode for both"
+            )
+    return dict(first)
 
 
 def episodes_frame(records: Sequence[EpisodeRecord]) -> pd.DataFrame:
@@ -182,7 +251,8 @@ def episodes_frame(records: Sequence[EpisodeRecord]) -> pd.DataFrame:
 
 
 def summary_frame(episodes: pd.DataFrame) -> pd.DataFrame:
-    """Per controller: episodes, ok episodes, and mean and std of each metric over ok episodes.
+    """Per controller (in order of appearance): episodes, ok episodes, and mean and std of each
+    metric over ok episodes.
 
     Failed episodes (status != "ok") count in ``episodes`` but not in the statistics, since
     their objective is NaN by contract.
@@ -190,7 +260,7 @@ def summary_frame(episodes: pd.DataFrame) -> pd.DataFrame:
     if episodes.empty:
         raise ParameterError("no episodes to summarize; episodes must be >= 1")
     rows = []
-    for controller in [c for c in CONTROLLERS if c in set(episodes["controller"])]:
+    for controller in dict.fromkeys(episodes["controller"]):
         group = episodes[episodes["controller"] == controller]
         ok = group[group["status"] == "ok"]
         row: dict[str, Any] = {"controller": controller, "episodes": len(group), "ok": len(ok)}
@@ -245,14 +315,19 @@ def plot_trajectories(
     if not seeds:
         raise ParameterError("no episodes to plot; episodes must be >= 1")
     figure, axes = plt.subplots(len(seeds), 1, figsize=(8, 2.6 * len(seeds)), squeeze=False)
-    styles = {"rl": ("tab:red", "RL policy"), "pid": ("tab:blue", "PID")}
+    labels = list(dict.fromkeys(record.controller for record in records))
+    palette = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colors = {label: palette[i % len(palette)] for i, label in enumerate(labels)}
     for axis, seed in zip(axes[:, 0], seeds, strict=True):
         episode = [record for record in records if record.seed == seed]
         axis.plot(*episode[0].path_xy.T, color="0.5", linestyle="--", label="path")
         for record in episode:
-            color, label = styles[record.controller]
             status = record.metrics.get("status")
-            axis.plot(*record.xy.T, color=color, label=f"{label} ({status})")
+            axis.plot(
+                *record.xy.T,
+                color=colors[record.controller],
+                label=f"{record.controller} ({status})",
+            )
         axis.set_title(f"seed {seed}", fontsize=9)
         axis.set_xlabel("x [m]")
         axis.set_ylabel("y [m]")
@@ -277,13 +352,142 @@ def best_pid_gains(trials: pd.DataFrame) -> dict[str, float]:
     return {name: float(best[name]) for name in ("kp", "ki", "kd")}
 
 
-def best_pid_from_store(store_path: str | Path, study: str) -> dict[str, float]:
-    """The best gains of ``study`` in the campaign store at ``store_path`` (must exist)."""
+def tuned_baseline(store_path: str | Path, study: str) -> PIDBaseline:
+    """The BO-tuned gains of ``study`` in a campaign store, with the wheel they were tuned
+    with: the best scored trial of the last stage that optimized a gain (every stage when the
+    store holds no stage configurations), labelled "pid tuned"."""
     if not Path(store_path).is_file():
         raise ParameterError(f"store={str(store_path)!r} does not exist")
+    from optim.bo.space import PID_PARAMS, WHEEL_PARAMS
     from optim.runs.store import TrialStore
 
-    trials = TrialStore(store_path).frame(study=study)
-    if trials.empty:
-        raise ParameterError(f"study={study!r} has no trials in store {str(store_path)!r}")
-    return best_pid_gains(trials)
+    with TrialStore(store_path) as store:
+        trials = store.frame(study=study)
+        if trials.empty:
+            raise ParameterError(f"study={study!r} has no trials in store {str(store_path)!r}")
+        stages = sorted(int(s) for s in trials["stage"].unique())
+        configs = {s: store.stage_config(study, s) for s in stages}
+    tuning = [s for s, c in configs.items() if c and set(c["space"]["free"]) & set(PID_PARAMS)]
+    if any(configs.values()) and not tuning:
+        raise ParameterError(f"study={study!r} optimizes no steering gain; nothing to compare")
+    stage = tuning[-1] if tuning else None
+    frame = trials if stage is None else trials[trials["stage"] == stage]
+    gains = best_pid_gains(frame)
+    scored = frame[frame["status"].isin(SCORED_STATUSES) & frame["objective"].notna()]
+    best = scored.loc[scored["objective"].idxmin()]
+    finished = frame[frame["status"] != "pending"]
+    where = f"stage {stage}, " if stage is not None else ""
+    return PIDBaseline(
+        label="pid tuned",
+        gains=gains,
+        wheel={name: float(best[name]) for name in WHEEL_PARAMS},
+        source=f"{Path(store_path).name}: {study} {where}trial {int(best['trial_index'])}",
+        episodes=len(finished),
+        simulated_s=float(finished["time_s"].fillna(0.0).sum()),
+    )
+
+
+def paired_differences(
+    episodes: pd.DataFrame,
+    policies: Sequence[str],
+    baseline: str,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Policy minus ``baseline`` per metric over the seeds where both reached the goal.
+
+    One row per policy and one pooling all of them ("all policies", when there are several):
+    ``pairs`` (seed, policy) pairs, the mean difference and the percentile bootstrap 95 %
+    interval from ``resamples`` resamples of the seeds.
+    """
+    rng = np.random.default_rng(seed)
+    scored = episodes[episodes["status"] == "ok"]
+    base = scored[scored["controller"] == baseline].set_index("seed")
+    groups = [(label, [label]) for label in policies]
+    if len(policies) > 1:
+        groups.append(("all policies", list(policies)))
+    rows = []
+    for label, members in groups:
+        for metric, heading in METRICS.items():
+            diffs: dict[int, list[float]] = {}
+            for member in members:
+                own = scored[scored["controller"] == member].set_index("seed")
+                for seed_value in own.index.intersection(base.index):
+                    diff = own.at[seed_value, metric] - base.at[seed_value, metric]
+                    if math.isfinite(diff):
+                        diffs.setdefault(int(seed_value), []).append(float(diff))
+            rows.append(
+                {
+                    "policy": label,
+                    "baseline": baseline,
+                    "metric": metric,
+                    "heading": heading,
+                    **_bootstrap(diffs, resamples, rng),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def _bootstrap(diffs: Mapping[int, list[float]], resamples: int, rng) -> dict[str, float]:
+    """Mean over all pairs, and its 95 % interval from resampling the seeds."""
+    pairs = sum(len(v) for v in diffs.values())
+    if not pairs:
+        return {"pairs": 0, "mean": math.nan, "ci_low": math.nan, "ci_high": math.nan}
+    sums = np.array([sum(v) for v in diffs.values()])
+    counts = np.array([len(v) for v in diffs.values()])
+    picks = rng.integers(0, len(sums), size=(resamples, len(sums)))
+    means = sums[picks].sum(axis=1) / counts[picks].sum(axis=1)
+    low, high = np.percentile(means, [2.5, 97.5])
+    return {
+        "pairs": pairs,
+        "mean": float(sums.sum() / counts.sum()),
+        "ci_low": float(low),
+        "ci_high": float(high),
+    }
+
+
+def paired_markdown(table: pd.DataFrame) -> str:
+    """The paired differences as a Markdown table: ``mean [low, high] (n)`` per metric."""
+    from optim.runs.tables import markdown_table
+
+    rows = []
+    for (policy, baseline), group in table.groupby(["policy", "baseline"], sort=False):
+        row = {"policy - baseline": f"{policy} - {baseline}"}
+        for item in group.itertuples(index=False):
+            if item.pairs:
+                row[item.heading] = (
+                    f"{item.mean:+.3g} [{item.ci_low:+.3g}, {item.ci_high:+.3g}] ({item.pairs})"
+                )
+            else:
+                row[item.heading] = "n/a (0)"
+        rows.append(row)
+    return markdown_table(pd.DataFrame(rows)) + "\n"
+
+
+def budget_markdown(
+    policies: Sequence[tuple[str, TrainedPolicy]], baselines: Sequence[PIDBaseline]
+) -> str:
+    """Simulation budgets: each policy's training (env steps x control period) and each tuned
+    baseline's BO episodes, in simulated seconds."""
+    from optim.runs.tables import markdown_table
+
+    rows = []
+    for label, policy in policies:
+        steps = int(policy.args.total_timesteps)
+        rows.append(
+            {
+                "controller": label,
+                "tuned by": f"RL: {steps} env steps",
+                "simulated [s]": f"{steps * policy.args.control_period:.4g}",
+            }
+        )
+    for baseline in baselines:
+        if baseline.episodes:
+            rows.append(
+                {
+                    "controller": baseline.label,
+                    "tuned by": f"BO: {baseline.episodes} episodes ({baseline.source})",
+                    "simulated [s]": f"{baseline.simulated_s:.4g}",
+                }
+            )
+    return markdown_table(pd.DataFrame(rows)) + "\n"

@@ -66,6 +66,8 @@ class Args:
     """simulated time limit of an episode [s] (None: the scenario's)"""
     sine_amplitude: tuple[float, float] | None = None
     """range of the sine path amplitude [m]; every sine episode draws one (None: the paper's)"""
+    sine_periods: tuple[float, float] | None = None
+    """range of the number of sine periods over the path; every sine episode draws one"""
     randomize_friction: tuple[float, float] | None = None
     """range of the soil friction mu_s = mu_2 drawn at each reset (None: fixed)"""
     randomize_cohesion: tuple[float, float] | None = None
@@ -142,6 +144,7 @@ class Args:
             check_range("max_episode_time", self.max_episode_time, 0.0, lo_open=True, unit="s")
         for name in (
             "sine_amplitude",
+            "sine_periods",
             "randomize_friction",
             "randomize_cohesion",
             "randomize_density",
@@ -204,7 +207,8 @@ class Args:
         """``gym.make`` kwargs of one sub-env that runs ``scenario``.
 
         Every reset draws the path seed from the env RNG (a new racetrack each episode) and,
-        with ``sine_amplitude`` set, a new sine amplitude from that range.
+        with ``sine_amplitude`` / ``sine_periods`` set, a new sine amplitude / number of
+        periods from those ranges.
         """
         randomize = {
             name: tuple(interval)
@@ -215,9 +219,9 @@ class Args:
             )
             if interval is not None
         }
-        path = None
-        if "amplitude" in scenario_entry(scenario).path_keys and self.sine_amplitude is not None:
-            path = {"amplitude": tuple(self.sine_amplitude)}
+        keys = scenario_entry(scenario).path_keys
+        drawn = {"amplitude": self.sine_amplitude, "periods": self.sine_periods}
+        path = {k: tuple(v) for k, v in drawn.items() if k in keys and v is not None} or None
         return {
             "scenario": scenario,
             "spacing": self.spacing,

@@ -74,8 +74,8 @@ class Checkpoint:
     replay_buffer: Path | None
 
 
-def latest_checkpoint(directory: str | Path) -> Checkpoint | None:
-    """The checkpoint with the most timesteps in ``directory``, or None when there is none."""
+def checkpoints(directory: str | Path) -> list[Checkpoint]:
+    """The checkpoints saved in ``directory``, fewest timesteps first."""
     directory = Path(directory)
     found = []
     if directory.is_dir():
@@ -83,15 +83,29 @@ def latest_checkpoint(directory: str | Path) -> Checkpoint | None:
             match = _CHECKPOINT_MODEL.match(path.name)
             if match:
                 found.append((int(match.group(1)), path))
-    if not found:
-        return None
-    steps, model = max(found)
 
-    def companion(kind: str) -> Path | None:
+    def companion(steps: int, kind: str) -> Path | None:
         path = directory / f"{CHECKPOINT_PREFIX}_{kind}_{steps}_steps.pkl"
         return path if path.exists() else None
 
-    return Checkpoint(steps, model, companion("vecnormalize"), companion("replay_buffer"))
+    return [
+        Checkpoint(
+            steps, model, companion(steps, "vecnormalize"), companion(steps, "replay_buffer")
+        )
+        for steps, model in sorted(found)
+    ]
+
+
+def latest_checkpoint(directory: str | Path) -> Checkpoint | None:
+    """The checkpoint with the most timesteps in ``directory``, or None when there is none."""
+    saved = checkpoints(directory)
+    return saved[-1] if saved else None
+
+
+def checkpoint_within(directory: str | Path, env_steps: int) -> Checkpoint | None:
+    """The checkpoint with the most timesteps not above ``env_steps`` (None: none is)."""
+    within = [c for c in checkpoints(directory) if c.timesteps <= env_steps]
+    return within[-1] if within else None
 
 
 def save_checkpoint(model: Any, directory: str | Path) -> Checkpoint:
@@ -193,6 +207,9 @@ def train(args: Args, callbacks: Sequence[Any] = ()) -> TrainResult:
     design = args.design_options()  # validated here, not in a worker process
     if args.sine_amplitude is not None:
         get_scenario("sine", {"amplitude": max(args.sine_amplitude)})
+    if args.sine_periods is not None:
+        for periods in args.sine_periods:
+            get_scenario("sine", {"periods": periods})
     if "wheel" in design:
         as_study_wheel(design["wheel"])
     PIDGains.from_dict(design.get("pid", {}))

@@ -19,6 +19,8 @@ from optim.rl.compare import (
     EpisodeRecord,
     best_pid_gains,
     episodes_frame,
+    paired_differences,
+    paired_markdown,
     plot_trajectories,
     summary_frame,
     summary_markdown,
@@ -95,6 +97,7 @@ def test_options_parse_into_typed_args():
         (["rl-eval", "missing.zip", "--spacing", "1"], "spacing"),
         (["rl-eval", "missing.zip"], "missing.zip"),
         (["rl-eval", "missing.zip", "--wheel", "r_o=0.1"], "missing.zip"),  # partial: accepted
+        (["rl-eval", "missing.zip", "--equal-budget"], "--equal-budget needs --store"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(argv, named, capsys, tmp_path, monkeypatch):
@@ -219,10 +222,12 @@ def test_rl_train_then_rl_eval_on_a_tiny_configuration(tmp_path, capsys):
     table = capsys.readouterr().out
     assert table.startswith("| controller | ok / episodes |")
     assert "| rl | 0 / 1 |" in table and "| pid | 0 / 1 |" in table
-    assert table == (out / "summary.md").read_text()
+    assert table.startswith((out / "summary.md").read_text())
+    assert "| rl - pid |" in table and "n/a (0)" in table  # no scored pair: both timed out
+    assert (out / "paired.md").read_text() in table and (out / "budget.md").read_text() in table
     summary = pd.read_csv(out / "summary.csv")
     assert list(summary["controller"]) == ["rl", "pid"]
-    assert set(summary["spacing"]) == {0.08} and summary["pid"][0] == "kp=5.5,ki=0,kd=1"
+    assert set(summary["spacing"]) == {0.08} and summary["pid"][1] == "kp=5.5,ki=0,kd=1"
     episodes = pd.read_csv(out / "episodes.csv")
     assert list(episodes["status"]) == ["timeout", "timeout"]
     assert episodes["episode_seed"].nunique() == 1  # both controllers ran the same episode
@@ -231,33 +236,105 @@ def test_rl_train_then_rl_eval_on_a_tiny_configuration(tmp_path, capsys):
     assert (out / "trajectories.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_best_pid_from_a_campaign_store(tmp_path):
-    from optim.rl.compare import best_pid_from_store
+def test_the_tuned_baseline_is_the_last_gains_stage_with_its_wheel(tmp_path):
+    from optim.bo.space import PID_PARAMS, WHEEL_PARAMS, DesignSpace
+    from optim.rl.compare import tuned_baseline
     from optim.runs.store import TrialStore
 
     path = tmp_path / "campaign.db"
-    wheel = {"r_o": 0.1, "w_r": 1.0, "g_r": 0.15, "n_g": 8, "alpha_g": 90.0}
-    trials = [
-        ("ok", 4.2, (5.5, 0.0, 1.0)),
-        ("ok", 3.9, (2.5, 0.1, 0.4)),
-        ("stuck", None, (9, 1, 2)),
-    ]
+    wheel_a = {"r_o": 0.1, "w_r": 1.0, "g_r": 0.15, "n_g": 8, "alpha_g": 90.0}
+    wheel_b = {"r_o": 0.12, "w_r": 1.2, "g_r": 0.1, "n_g": 10, "alpha_g": 80.0}
+    stages = {
+        1: (WHEEL_PARAMS, [("ok", 2.0, wheel_a, (5.5, 0.0, 1.0))]),  # a better J, no gains
+        2: (
+            PID_PARAMS,
+            [
+                ("ok", 4.2, wheel_b, (5.5, 0.0, 1.0)),
+                ("ok", 3.9, wheel_b, (2.5, 0.1, 0.4)),
+                ("stuck", None, wheel_b, (9, 1, 2)),
+            ],
+        ),
+    }
     with TrialStore(path) as store:
-        for index, (status, objective, (kp, ki, kd)) in enumerate(trials):
-            params = {**wheel, "kp": kp, "ki": ki, "kd": kd}
-            trial = store.start_trial(
-                study="joint",
-                stage=1,
-                trial_index=index,
-                kind="sobol",
-                params=params,
-                spacing=0.02,
-                seed=0,
-            )
-            store.finish_trial(trial, status=status, objective=objective)
-    assert best_pid_from_store(path, "joint") == {"kp": 2.5, "ki": 0.1, "kd": 0.4}
+        for stage, (free, trials) in stages.items():
+            values = {**wheel_b, "kp": 5.5, "ki": 0.0, "kd": 1.0}
+            fixed = {k: v for k, v in values.items() if k not in free}
+            space = DesignSpace.create(free, fixed)
+            store.save_stage("looped", stage, {"space": space.to_dict()})
+            for index, (status, objective, wheel, (kp, ki, kd)) in enumerate(trials):
+                params = {**wheel, "kp": kp, "ki": ki, "kd": kd}
+                trial = store.start_trial(
+                    study="looped",
+                    stage=stage,
+                    trial_index=index,
+                    kind="sobol",
+                    params=params,
+                    spacing=0.02,
+                    seed=0,
+                )
+                store.finish_trial(
+                    trial, status=status, objective=objective, metrics={"time_s": 3.0}
+                )
+    tuned = tuned_baseline(path, "looped")
+    assert tuned.gains == {"kp": 2.5, "ki": 0.1, "kd": 0.4} and tuned.wheel == wheel_b
+    assert tuned.episodes == 3 and tuned.simulated_s == pytest.approx(9.0)
+    assert "stage 2" in tuned.source
+    with TrialStore(path) as store:
+        store.save_stage("pull", 1, {"space": DesignSpace.create(WHEEL_PARAMS).to_dict()})
+        trial = store.start_trial(
+            study="pull",
+            stage=1,
+            trial_index=0,
+            kind="center",
+            params={**wheel_a, "kp": 5.5, "ki": 0.0, "kd": 1.0},
+            spacing=0.02,
+            seed=0,
+        )
+        store.finish_trial(trial, status="ok", objective=1.0)
+    with pytest.raises(ParameterError, match="optimizes no steering gain"):
+        tuned_baseline(path, "pull")
     with pytest.raises(ParameterError, match="other"):
-        best_pid_from_store(path, "other")
+        tuned_baseline(path, "other")
     with pytest.raises(ParameterError, match=r"missing\.db"):
-        best_pid_from_store(tmp_path / "missing.db", "joint")
+        tuned_baseline(tmp_path / "missing.db", "looped")
     assert not (tmp_path / "missing.db").exists()
+
+
+def test_paired_differences_pair_seeds_and_pool_policies(records):
+    """RL minus PID over the seeds both scored; seed 3 (RL flipped) drops out; the bootstrap
+    interval holds the mean; two policies pool per seed."""
+    episodes = episodes_frame(records)
+    table = paired_differences(episodes, ["rl"], "pid", resamples=2000)
+    objective = table.set_index("metric").loc["objective"]
+    assert objective["pairs"] == 2
+    assert objective["mean"] == pytest.approx(statistics.mean([4.0 - 4.5, 5.0 - 4.7]))
+    assert objective["ci_low"] <= objective["mean"] <= objective["ci_high"]
+    assert objective["ci_low"] == pytest.approx(-0.5) and objective["ci_high"] == pytest.approx(0.3)
+    twin = episodes[episodes["controller"] == "rl"].assign(controller="rl b")
+    twin["objective"] = twin["objective"] - 1.0
+    both = pd.concat([episodes, twin], ignore_index=True)
+    pooled = paired_differences(both, ["rl", "rl b"], "pid", resamples=2000)
+    pooled = pooled[(pooled["policy"] == "all policies") & (pooled["metric"] == "objective")].iloc[
+        0
+    ]
+    assert pooled["pairs"] == 4
+    assert pooled["mean"] == pytest.approx(statistics.mean([-0.5, 0.3, -1.5, -0.7]))
+    assert "rl - pid" in paired_markdown(table) and "(2)" in paired_markdown(table)
+
+
+def test_policies_trained_on_other_env_settings_cannot_be_paired():
+    from types import SimpleNamespace
+
+    from optim.rl.compare import _shared_env_kwargs
+
+    same = [(f"rl {i}", SimpleNamespace(args=Args(seed=i))) for i in range(3)]
+    assert _shared_env_kwargs(same, "sine")["spacing"] == Args().spacing
+    other = [*same, ("rl coarse", SimpleNamespace(args=Args(spacing=0.04)))]
+    with pytest.raises(ParameterError, match="spacing"):
+        _shared_env_kwargs(other, "sine")
+
+
+def test_sine_periods_join_the_per_reset_path_randomization():
+    kwargs = Args(sine_amplitude=(0.1, 0.3), sine_periods=(1.0, 2.0)).env_kwargs("sine")
+    assert kwargs["path_randomization"] == {"amplitude": (0.1, 0.3), "periods": (1.0, 2.0)}
+    assert Args(sine_periods=(1.0, 2.0)).env_kwargs("racetrack")["path_randomization"] is None
