@@ -9,16 +9,18 @@ holds complete coarse levels. Every finished episode is one JSON line in ``OUT/j
 ratio); a rerun skips what the journal holds, so a killed sweep resumes where it stopped.
 
 ``--report`` reads the journal and prints one JSON record per (scenario, spacing): the failure
-rate, the median and maximum relative error of J and of each of its terms against the finest
-spacing that design ran at, and Kendall's tau of the designs' J against the finest level (over
-the designs that are ``ok``-scored at both). It writes ``OUT/fidelity.csv`` (one row per
-episode) and ``OUT/fidelity.png`` (J per design against spacing, tau and failure rate).
+rate and failures by status, the median and maximum relative error of J and of each of its
+terms against the finest spacing at which the same design was scored, and Kendall's tau of
+the designs' J against the finest level that ran every design (``kendall_tau``) and against
+each finer level (``kendall_tau_by_finer_spacing``, over the designs scored at both). It
+writes ``OUT/fidelity.csv`` (one row per episode) and ``OUT/fidelity.png`` (J per design
+against spacing; tau and failure rate).
 docs/results.md §1 reads the figures.
 
 Usage::
 
-    python benchmarks/bench_fidelity.py --out out/fidelity            # run (resumes)
-    python benchmarks/bench_fidelity.py --out out/fidelity --report   # tables and figure
+    python benchmarks/bench_fidelity.py                # run (resumes)
+    python benchmarks/bench_fidelity.py --report       # tables and figure
 """
 
 from __future__ import annotations
@@ -263,7 +265,9 @@ def plot(rows: list[dict[str, Any]], summary: list[dict[str, Any]], path: Path) 
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the sweep (resuming) or, with ``--report``, summarize the journal."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("out/fidelity"), help="output folder")
+    parser.add_argument(
+        "--out", type=Path, default=Path("benchmarks/results/fidelity"), help="output folder"
+    )
     parser.add_argument(
         "--spacings", type=float, nargs="+", default=[0.04, 0.03, 0.02, 0.015], help="[m]"
     )

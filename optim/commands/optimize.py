@@ -39,8 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``rover-crm optimize``."""
     add = parser.add_argument
     add("--study", required=True, help="pull, joint, looped or iterated")
-    add("--budget", default=None, help="total trials per stage, N or N1,N2 (default: paper's)")
-    add("--sobol", default=None, help="Sobol trials per stage, M or M1,M2 (default: paper's)")
+    add("--budget", default=None, help="total trials per stage, N or N1,N2,... (default: paper's)")
+    add("--sobol", default=None, help="Sobol trials per stage, M or M1,M2,... (default: paper's)")
     add("--spacing", default=None, help="particle spacing d0 [m] or preset (default 0.02)")
     add(
         "--fidelities",
