@@ -202,6 +202,8 @@ def test_penalized_objective_scores_the_scored_runs_and_charges_failures():
         assert penalized_objective(failed, penalty=100.0) == 100.0
     assert penalized_objective(ok, penalty=100.0) == 12.5
     assert penalized_objective(timeout, penalty=100.0) == 30.0
+    pruned = {"status": "pruned", "objective": None, "objective_bound": 41.0}
+    assert penalized_objective(pruned, penalty=100.0) == 41.0
     assert rover_terrain_env.penalized_objective is penalized_objective
     with pytest.raises(ParameterError, match="penalty"):
         penalized_objective(ok, penalty=math.inf)
