@@ -13,8 +13,8 @@ rate and failures by status, the median and maximum relative error of J and of e
 terms against the finest spacing at which the same design was scored, and Kendall's tau of
 the designs' J against the finest level that ran every design (``kendall_tau``) and against
 each finer level (``kendall_tau_by_finer_spacing``, over the designs scored at both). It
-writes ``OUT/fidelity.csv`` (one row per episode) and ``OUT/fidelity.png`` (J per design
-against spacing; tau and failure rate).
+writes ``OUT/summary.md`` (that summary as a table), ``OUT/fidelity.csv`` (one row per
+episode) and ``OUT/fidelity.png`` (J per design against spacing; tau and failure rate).
 docs/results.md §1 reads the figures.
 
 Usage::
@@ -227,15 +227,17 @@ def plot(rows: list[dict[str, Any]], summary: list[dict[str, Any]], path: Path) 
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(SCENARIOS) + 1, figsize=(5.0 * (len(SCENARIOS) + 1), 4.2))
+    palette = plt.get_cmap("tab20").colors  # 13 designs: one colour each
     for ax, scenario in zip(axes, SCENARIOS, strict=False):
-        for name in designs():
+        for index, name in enumerate(designs()):
             points = sorted(
                 (100 * r["spacing"], r["objective"])
                 for r in rows
                 if r["scenario"] == scenario and r["design_name"] == name and r["ok"]
             )
             if points:
-                ax.plot(*zip(*points, strict=True), "o-", ms=3, lw=1, label=name)
+                color = palette[index % len(palette)]
+                ax.plot(*zip(*points, strict=True), "o-", ms=3, lw=1, color=color, label=name)
         ax.set_xlabel("particle spacing d0 [cm]")
         ax.set_ylabel("J")
         ax.set_title(f"{scenario}: J per design (scored runs)")
@@ -260,6 +262,25 @@ def plot(rows: list[dict[str, Any]], summary: list[dict[str, Any]], path: Path) 
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def summary_markdown(summary: list[dict[str, Any]]) -> str:
+    """The summary as one Markdown table: a row per (scenario, spacing)."""
+    head = "| scenario | d0 [cm] | episodes | failures | Kendall tau (designs) vs reference | "
+    head += "J error vs finest, median / max | median wall [s] (reference passes) |"
+    lines = [head, "|---|---|---|---|---|---|---|"]
+    for r in summary:
+        failures = ", ".join(f"{n} {status}" for status, n in r["failures"].items()) or "none"
+        ref = r["kendall_tau_by_finer_spacing"].get(str(r["reference_spacing"]))
+        tau = "—" if not ref or ref["tau"] is None else f"{ref['tau']:+.2f} ({ref['designs']})"
+        median, worst = r["relative_error_median"].get("J"), r["relative_error_max"].get("J")
+        error = "—" if median is None else f"{100 * median:.1f} % / {100 * worst:.1f} %"
+        wall = f"{r['median_wall_s']:.0f} ({r['median_wall_s_ref']:.0f})"
+        lines.append(
+            f"| {r['scenario']} | {100 * r['spacing']:g} | {r['episodes']} | {failures} | "
+            f"{tau} | {error} | {wall} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -291,6 +312,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     summary = summarize(rows)
     for record in summary:
         print(json.dumps(record))
+    (args.out / "summary.md").write_text(summary_markdown(summary))
     write_csv(rows, args.out / "fidelity.csv")
     plot(rows, summary, args.out / "fidelity.png")
 
