@@ -108,6 +108,18 @@ class CostModel:
         return np.exp(self.log_scale + self.exponent * np.log(inverse))
 
 
+def _believing(model, pending: np.ndarray):
+    """The GP conditioned on its own posterior mean at the ``p x (d + 1)`` pending points
+    ("kriging believer"): the knowledge gradient then values a candidate for what it adds to
+    the running trials, and its cost is the candidate's alone."""
+    import torch
+
+    X = torch.as_tensor(np.asarray(pending, float), dtype=torch.float64)
+    with torch.no_grad():
+        mean = model.posterior(X).mean
+    return model.condition_on_observations(X, mean)
+
+
 class MultiFidelityGenerator:
     """Proposes (design, spacing) pairs by the cost-aware multi-fidelity knowledge gradient.
 
@@ -208,7 +220,8 @@ class MultiFidelityGenerator:
             X: ``n x (d + 1)`` evaluated designs with their fidelity column.
             J: ``(n,)`` objectives (NaN: failure of the design).
             costs: the episode cost model.
-            pending: ``p x (d + 1)`` designs being evaluated now.
+            pending: ``p x (d + 1)`` designs being evaluated now (the GP believes its own
+                mean there).
             censored: ``(n,)`` True where J is a lower bound.
         """
         import torch
@@ -225,6 +238,8 @@ class MultiFidelityGenerator:
         torch.manual_seed(int(rng.integers(2**31)))
         d = self.dim
         model = self._model(np.asarray(X, float), np.asarray(J, float), censored)
+        if pending is not None and len(pending):
+            model = _believing(model, pending)
         _, current = self._target_maximum(model)
         levels = self.levels
 
@@ -242,9 +257,6 @@ class MultiFidelityGenerator:
             current_value=current,
             cost_aware_utility=utility,
             project=lambda Z: project_to_target_fidelity(Z, d=d + 1, target_fidelities={d: 1.0}),
-            X_pending=None
-            if pending is None or not len(pending)
-            else torch.as_tensor(pending, dtype=torch.float64),
         )
         bounds = torch.stack([torch.zeros(d + 1), torch.ones(d + 1)]).to(torch.float64)
         with warnings.catch_warnings():

@@ -335,6 +335,7 @@ class CandidateGenerator:
             refit = self.needs_refit(len(Jt))
             if refit:
                 self._fit_hyperparameters(*_tensors(Xt[~ct], Jt[~ct]), rng)
+                self._n_fit = len(Jt)  # the refit schedule counts every observation
             if ct.any():
                 Jt = Jt.copy()
                 Jt[ct] = self._impute_censored(Xt, Jt, ct)
@@ -486,6 +487,7 @@ class CandidateGenerator:
             "model": ModelListGP(model, self.feasibility),
             "objective": GenericMCObjective(lambda samples, X=None: samples[..., 0]),
             "constraints": [lambda samples: -samples[..., 1]],
+            "cache_root": False,  # not supported for a model list
         }
 
     def _initial_conditions(self, model, train_X, train_Y, rng):

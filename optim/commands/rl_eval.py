@@ -124,9 +124,12 @@ def _policies(args: argparse.Namespace, baselines: list) -> list:
     from optim.rl.train import TrainedPolicy, checkpoint_within, run_directory
 
     paths = list(args.policy)
+    names = [run_directory(path).name for path in paths]
     policies = []
-    for path in paths:
-        label = "rl" if len(paths) == 1 else f"rl {run_directory(path).name}"
+    for index, (path, name) in enumerate(zip(paths, names, strict=True)):
+        label = "rl" if len(paths) == 1 else f"rl {name}"
+        if names.count(name) > 1:  # runs of the same name in other folders
+            label = f"rl {index + 1} {name}"
         policies.append((label, TrainedPolicy(path)))
     if args.equal_budget:
         budget_s = max(b.simulated_s for b in baselines)

@@ -29,7 +29,6 @@ from optim.rl.config import ENV_ID, RL_SCENARIOS
 from optim.rl.train import TrainedPolicy
 from optim.runs.store import nan_if_none
 from rover_terrain_env._version import __version__
-from rover_terrain_env.metrics import SCORED_STATUSES
 from rover_terrain_env.scenarios import scenario_names
 from rover_terrain_env.validation import ParameterError, check_choice
 
@@ -212,11 +211,13 @@ def _zero_action(shape: tuple[int, ...]) -> Callable[[np.ndarray], np.ndarray]:
 
 
 def _shared_env_kwargs(policies: Sequence[tuple[str, TrainedPolicy]], scenario: str) -> dict:
-    """The env kwargs every policy was trained with (less the control mode), or an error."""
+    """The env kwargs every policy was trained with (less the control mode), or an error;
+    their wheel and gains (the design options) must agree too."""
     settings = []
     for label, policy in policies:
         kwargs = policy.args.env_kwargs(scenario)
         kwargs.pop("control")
+        kwargs["design"] = policy.args.design_options()
         settings.append((label, kwargs))
     first_label, first = settings[0]
     for label, kwargs in settings[1:]:
@@ -226,7 +227,9 @@ def _shared_env_kwargs(policies: Sequence[tuple[str, TrainedPolicy]], scenario: 
                 f"policies {first_label!r} and {label!r} were trained with other env settings "
                 f"({', '.join(differ)}); a seed would not be the same episode for both"
             )
-    return dict(first)
+    shared = dict(first)
+    shared.pop("design")
+    return shared
 
 
 def episodes_frame(records: Sequence[EpisodeRecord]) -> pd.DataFrame:
@@ -340,15 +343,20 @@ def plot_trajectories(
     return path
 
 
-def best_pid_gains(trials: pd.DataFrame) -> dict[str, float]:
-    """Gains ``{"kp", "ki", "kd"}`` of the best (lowest objective) ok trial of a store frame."""
+def _best_ok_trial(trials: pd.DataFrame) -> pd.Series:
+    """The row of the best (lowest objective) trial that reached the goal."""
     missing = {"status", "objective", "kp", "ki", "kd"} - set(trials.columns)
     if missing:
         raise ParameterError(f"the trial table lacks column(s) {', '.join(sorted(missing))}")
     ok = trials[(trials["status"] == "ok") & trials["objective"].notna()]
     if ok.empty:
         raise ParameterError("the study has no finished (status ok) trial to take gains from")
-    best = ok.loc[ok["objective"].idxmin()]
+    return ok.loc[ok["objective"].idxmin()]
+
+
+def best_pid_gains(trials: pd.DataFrame) -> dict[str, float]:
+    """Gains ``{"kp", "ki", "kd"}`` of the best (lowest objective) ok trial of a store frame."""
+    best = _best_ok_trial(trials)
     return {name: float(best[name]) for name in ("kp", "ki", "kd")}
 
 
@@ -372,10 +380,12 @@ def tuned_baseline(store_path: str | Path, study: str) -> PIDBaseline:
         raise ParameterError(f"study={study!r} optimizes no steering gain; nothing to compare")
     stage = tuning[-1] if tuning else None
     frame = trials if stage is None else trials[trials["stage"] == stage]
-    gains = best_pid_gains(frame)
-    scored = frame[frame["status"].isin(SCORED_STATUSES) & frame["objective"].notna()]
-    best = scored.loc[scored["objective"].idxmin()]
     finished = frame[frame["status"] != "pending"]
+    config = configs.get(stage) or {}
+    if config.get("fidelities"):  # a multi-fidelity stage: its result is at the target
+        frame = frame[np.isclose(frame["spacing"], config["spacing"])]
+    best = _best_ok_trial(frame)
+    gains = {name: float(best[name]) for name in PID_PARAMS}
     where = f"stage {stage}, " if stage is not None else ""
     return PIDBaseline(
         label="pid tuned",

@@ -35,7 +35,12 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from rover_terrain_env.metrics import PRUNED_STATUS, SCORED_STATUSES
-from rover_terrain_env.validation import check_choice, check_int_range, check_range
+from rover_terrain_env.validation import (
+    ParameterError,
+    check_choice,
+    check_int_range,
+    check_range,
+)
 
 BACKENDS = ("process", "dask", "inline")
 #: statuses of evaluations that failed for reasons outside the design (retried, then abandoned)
@@ -161,9 +166,10 @@ class EvaluationPool:
         on_close: extra clean-up (e.g. closing a Dask client and cluster).
         isolated: one single-worker executor per slot (the process backend), so that a
             broken or killed worker affects only its own evaluation; else one shared executor.
-        trial_timeout_s: wall-time limit of one evaluation [s] (None: no limit). Past it the
-            evaluation is abandoned as "hung" (after retries); an isolated slot's process is
-            killed, a shared executor's call is cancelled where the backend can.
+        trial_timeout_s: wall-time limit of one evaluation [s] (None: no limit), isolated
+            slots only (a running call can only be stopped by killing its process). Past it
+            the evaluation's process is killed and the evaluation retried, then abandoned as
+            "hung".
     """
 
     def __init__(
@@ -183,8 +189,15 @@ class EvaluationPool:
             if trial_timeout_s is None
             else check_range("trial_timeout_s", trial_timeout_s, 0.0, None, lo_open=True, unit="s")
         )
+        if self.trial_timeout_s is not None and not isolated:
+            raise ParameterError(
+                "trial_timeout_s needs isolated worker processes (the process executor): a "
+                "running call of a shared executor cannot be stopped"
+            )
         self._make_executor = make_executor
         self._isolated = isolated
+        #: evaluations waiting for a free isolated slot (key, objective, design)
+        self._backlog: list[tuple[int, Callable, dict]] = []
         self._executors = [make_executor(i) for i in range(self.workers if isolated else 1)]
         self._on_close = on_close
         self._tasks: dict[cf.Future, _Task] = {}
@@ -193,11 +206,13 @@ class EvaluationPool:
 
     @property
     def in_flight(self) -> int:
-        """Number of evaluations submitted and not yet returned by :meth:`wait`."""
-        return len(self._tasks)
+        """Number of evaluations submitted and not yet returned by :meth:`wait` (running or
+        waiting for a free worker)."""
+        return len(self._tasks) + len(self._backlog)
 
     def submit(self, key: int, objective: Callable, design: dict) -> None:
-        """Start evaluating ``design`` under ``key`` (a trial id)."""
+        """Start evaluating ``design`` under ``key`` (a trial id); with every isolated worker
+        busy, it waits for the next free one."""
         self._attempts.setdefault(key, 0)
         self._start(key, objective, design)
 
@@ -205,7 +220,11 @@ class EvaluationPool:
         slot = 0
         if self._isolated:
             busy = {task.slot for task in self._tasks.values()}
-            slot = next(i for i in range(len(self._executors)) if i not in busy)
+            free = [i for i in range(len(self._executors)) if i not in busy]
+            if not free:
+                self._backlog.append((key, objective, design))
+                return
+            slot = free[0]
         executor = self._executors[slot]
         future = executor.submit(evaluate_design, objective, design)
         self._tasks[future] = _Task(key, objective, design, slot, executor, time.monotonic())
@@ -215,7 +234,7 @@ class EvaluationPool:
         s); return those that ended, retries resubmitted."""
         from concurrent.futures.process import BrokenProcessPool
 
-        if not self._tasks:
+        if not self._tasks and not self._backlog:
             return []
         done, _ = cf.wait(
             list(self._tasks), timeout=self._wait_timeout(timeout), return_when=cf.FIRST_COMPLETED
@@ -224,6 +243,9 @@ class EvaluationPool:
         again: list[tuple[_Task, str, str]] = []  # (task, infrastructure status, reason)
         for future in done:
             task = self._tasks.pop(future)
+            if future.cancelled():  # e.g. Dask cancels the future of a task it lost
+                again.append((task, "worker_lost", "the evaluation was cancelled"))
+                continue
             error = future.exception()
             if error is None:
                 outcome = future.result()
@@ -237,11 +259,16 @@ class EvaluationPool:
                 self._replace(task)
             again.append((task, _lost_status(error) or "error", reason))
         again += self._hung_tasks()
-        return finished + self._retry(again)
+        abandoned = self._retry(again)
+        while self._backlog and len(self._tasks) < len(self._executors):
+            self._start(*self._backlog.pop(0))
+        return finished + abandoned
 
     def _wait_timeout(self, timeout: float | None) -> float | None:
         """The wait's timeout, shortened to the earliest wall-limit deadline."""
         if self.trial_timeout_s is None:
+            return timeout
+        if not self._tasks:
             return timeout
         now = time.monotonic()
         earliest = min(task.started for task in self._tasks.values()) + self.trial_timeout_s
@@ -255,14 +282,11 @@ class EvaluationPool:
         now = time.monotonic()
         hung = []
         for future, task in list(self._tasks.items()):
-            if now - task.started < self.trial_timeout_s:
-                continue
+            if future.done() or now - task.started < self.trial_timeout_s:
+                continue  # a result that came in meanwhile is collected by the next wait
             del self._tasks[future]
-            if self._isolated:
-                _kill_workers(self._executors[task.slot])
-                self._executors[task.slot] = self._make_executor(task.slot)
-            else:
-                future.cancel()
+            _kill_workers(self._executors[task.slot])
+            self._executors[task.slot] = self._make_executor(task.slot)
             hung.append((task, "hung", f"no result after {self.trial_timeout_s:g} s"))
         return hung
 
@@ -344,7 +368,8 @@ def open_pool(
         dask_processes: LocalCluster workers as processes (False: threads in this process,
             only for objectives that are thread-safe, e.g. analytic test objectives).
         max_retries: retries per evaluation after an infrastructure outcome.
-        trial_timeout_s: wall-time limit of one evaluation [s] (None: none).
+        trial_timeout_s: wall-time limit of one evaluation [s] (None: none); process
+            backend only.
         gpus: process backend: GPU ids handed out to the workers in turn, one per worker
             (default :func:`visible_gpus`, when there are at least two); for Dask, start the
             workers with one GPU each (``dask-cuda``) instead.
@@ -353,6 +378,11 @@ def open_pool(
         backend = "dask"
     check_choice("executor", backend, BACKENDS)
     workers = check_int_range("workers", workers, 1, 4096)
+    if trial_timeout_s is not None and backend != "process":
+        raise ParameterError(
+            f"trial_timeout_s={trial_timeout_s!r} needs the process executor: a running "
+            f"{backend} evaluation cannot be stopped"
+        )
     limits = {"trial_timeout_s": trial_timeout_s}
     if backend == "inline":
         return EvaluationPool(lambda slot: InlineExecutor(), workers, max_retries, **limits)

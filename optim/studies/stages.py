@@ -180,7 +180,8 @@ def run_stage(
         objective: picklable ``design -> result dict`` (see :mod:`optim.bo.objectives`).
         seed: seeds the Sobol sequence and the BO.
         spacing: fidelity of every trial [m]; with ``fidelities``, the target (their finest).
-        settings: BO settings (default: the fast path).
+        settings: BO settings (default: the fast path; failure rule "worst" with
+            ``fidelities``).
         start: design of trial 0 (default: the centre of the cube).
         resume: continue trials already in the store (otherwise they are an error).
         progress: show a tqdm bar on a terminal.
@@ -192,7 +193,9 @@ def run_stage(
             spacing the cost-aware acquisition picks, the objective must have a ``spacing``
             field, and the last trial evaluates the recommendation at the target.
     """
-    settings = settings or BOSettings()
+    if settings is None:
+        # the feasibility model has no multi-fidelity form (docs/optimization.md §6)
+        settings = BOSettings(failure_rule="worst" if fidelities is not None else "feasibility")
     if prune_margin is not None:
         check_range("prune_margin", prune_margin, 0.0, None)
     if fidelities is not None:
@@ -253,7 +256,10 @@ def run_stage(
             while pool.in_flight < pool.workers and next_index < spec.budget:
                 pending = list(in_flight.values())
                 slots = min(pool.workers - pool.in_flight, spec.budget - next_index)
-                for proposal in proposer.propose(next_index, seen, pending, slots):
+                proposals = proposer.propose(next_index, seen, pending, slots)
+                if not proposals:
+                    break  # the proposer waits for running trials
+                for proposal in proposals:
                     trial_id = store.start_trial(
                         study=study,
                         stage=stage,
@@ -452,21 +458,33 @@ class _MultiFidelity(_Proposer):
         return self.levels.target if index % 4 == 0 else lower[index % len(lower)]
 
     def propose(self, index, seen, pending, slots) -> list[_Proposal]:
-        """One trial: of the start, the final recommendation, or a BO candidate."""
+        """One trial: of the start, the final recommendation, or a BO candidate; none while
+        the final recommendation waits for the trials still running."""
         target = self.levels.target
-        if self.in_start(index, seen) or seen.scored() < 2:
+        final = index == self.spec.budget - 1 and index > 0
+        if final and len(pending):
+            return []  # the recommendation uses every other trial's result
+        if not final and (self.in_start(index, seen) or seen.scored() < 2):
             point, kind = self.initial(index)
             return [_Proposal(self.space.decode(point), kind, self._start_level(index))]
         X, J = seen.arrays(self.space.dim + 1)
         started = time.perf_counter()
-        if index == self.spec.budget - 1:
+        if final and seen.scored() < 2:
+            point, _ = self.initial(index)  # too little data for a model: a start point
+            return [_Proposal(self.space.decode(point), "final", target)]
+        if final:
             point = self.generator.recommend(X, J, seen.censored_mask())
             return [
                 _Proposal(
                     self.space.decode(point), "final", target, 0.0, time.perf_counter() - started
                 )
             ]
-        costs = CostModel.fit(seen.spacings, seen.walls)
+        scored = [
+            (d, w)
+            for d, w, j, c in zip(seen.spacings, seen.walls, seen.J, seen.censored, strict=True)
+            if math.isfinite(j) and not c  # pruned and failed runs stopped early: not a cost
+        ]
+        costs = CostModel.fit([d for d, _ in scored], [w for _, w in scored])
         point, level = self.generator.suggest(
             X,
             J,
@@ -589,6 +607,11 @@ class _Observations:
         return with_prune_threshold(objective, best + margin * abs(best))
 
 
+#: stage-configuration keys added after the first release, with the value a stage saved
+#: before them had (so that such a stage can still be resumed)
+_ADDED_DEFAULTS: dict[str, object] = {"reuse": [], "fidelities": None}
+
+
 def _check_stage_config(store: TrialStore, study: str, stage: int, config: dict, resume: bool):
     existing = store.stage_config(study, stage)
     if existing is None:
@@ -598,7 +621,7 @@ def _check_stage_config(store: TrialStore, study: str, stage: int, config: dict,
             f"--store {store.path} already holds study {study!r} stage {stage}; "
             "pass --resume to continue it or choose another file"
         )
-    changed = sorted(k for k in config if existing.get(k) != config[k])
+    changed = sorted(k for k in config if existing.get(k, _ADDED_DEFAULTS.get(k)) != config[k])
     if changed:
         raise ParameterError(
             f"--resume: study {study!r} stage {stage} was started with other "
@@ -638,6 +661,7 @@ def stage_specs(
     budgets: Sequence[int] | None = None,
     sobols: Sequence[int] | None = None,
     n_stages: int | None = None,
+    reuse: bool = True,
 ) -> tuple[StageSpec, ...]:
     """The specs of a study's first ``n_stages`` stages (default: its base stages) with
     budgets and Sobol counts overridden, one value per stage.
@@ -645,8 +669,8 @@ def stage_specs(
     A list shorter than the stages repeats its last value, or in the looped and iterated
     studies the last value given for a stage of the same kind (wheel or gains). Unset, each
     stage takes the paper's budget; its Sobol count is the paper's, except for iterated
-    stages 3+, which reuse the trials of the earlier stages of their kind and run no Sobol
-    points beyond trial 0 (the incumbent).
+    stages 3+ with ``reuse`` (off in a multi-fidelity study), which reuse the trials of the
+    earlier stages of their kind and run no Sobol points beyond trial 0 (the incumbent).
     """
     check_choice("--study", study, STUDIES)
     base = STUDIES[study]
@@ -654,7 +678,7 @@ def stage_specs(
     out = []
     for i in range(count):
         spec = base[i % len(base)]
-        reusing = i >= len(base)
+        reusing = reuse and i >= len(base)
         budget = _per_stage(budgets, i, len(base), spec.budget)
         if reusing and (sobols is None or i >= len(sobols)):
             n_sobol = 0
@@ -717,7 +741,7 @@ def run_study(
             iterated stages then do not reuse earlier trials.
     """
     n_stages = 2 * max_cycles if study == "iterated" else len(STUDIES[study])
-    specs = stage_specs(study, budgets, sobols, n_stages)
+    specs = stage_specs(study, budgets, sobols, n_stages, reuse=fidelities is None)
     period = len(STUDIES[study])
     results: list[StageResult] = []
     wheel: dict[str, float] = {}

@@ -190,3 +190,15 @@ def test_censored_observations_push_candidates_away_from_their_region():
     pruned = CandidateGenerator(2, BOSettings(**CHEAP), seed=0).suggest(X, bounds, censored=near)
     assert np.linalg.norm(plain[0] - 0.3) < 0.2
     assert np.linalg.norm(pruned.points[0] - 0.3) > np.linalg.norm(plain[0] - 0.3) + 0.1
+
+
+def test_censored_rows_count_in_the_refit_schedule():
+    """Hyperparameters are fitted on the uncensored rows, but the schedule counts every
+    observation: one more trial after a fit must not trigger another."""
+    X = _sobol(32, 2)
+    J = _quadratic(X)
+    censored = np.zeros(32, bool)
+    censored[:10] = True
+    generator = CandidateGenerator(2, BOSettings(**CHEAP), seed=0)
+    assert generator.suggest(X[:31], J[:31], censored=censored[:31]).refit
+    assert not generator.suggest(X, J, censored=censored).refit

@@ -236,3 +236,18 @@ def test_dask_local_cluster_campaign(tmp_path):
     assert set(frame["status"]) <= {"ok", "pruned"}  # pruned: early stopping is on
     assert (frame["kind"] == "bo").sum() == 4
     assert result.best_objective == frame["objective"].min()
+
+
+def test_more_submissions_than_workers_wait_for_a_free_one():
+    """A resumed study may hold more pending trials than the pool has workers."""
+    with open_pool("process", 1) as pool:
+        for key in (1, 2, 3):
+            pool.submit(key, AnalyticObjective(OPTIMUM), DESIGN)
+        assert pool.in_flight == 3
+        results = _drain(pool)
+    assert sorted(results) == [1, 2, 3] and {r.status for r in results.values()} == {"ok"}
+
+
+def test_a_wall_limit_needs_the_process_executor():
+    with pytest.raises(ParameterError, match="process executor"):
+        open_pool("inline", 1, trial_timeout_s=5.0)

@@ -3,6 +3,7 @@ stage chaining, the iterated stopping rule, and resume after SIGKILL."""
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import signal
@@ -303,6 +304,18 @@ def test_iterated_stages_reuse_the_trials_of_their_kind(tmp_path, monkeypatch):
     assert fixed == pytest.approx(
         {full.free.index(p): expected[full.free.index(p)] for p in PID_PARAMS}
     )
+
+
+def test_a_stage_saved_before_reuse_and_fidelities_existed_resumes(tmp_path):
+    objective = AnalyticObjective(WHEEL_OPTIMUM)
+    kwargs = dict(objectives=lambda s, w: objective, budgets=[3], sobols=[3], progress=False)
+    with TrialStore(tmp_path / "old.db") as store, open_pool("inline", 1) as pool:
+        run_study("pull", store, pool, **kwargs)
+        config = store.stage_config("pull", 1)
+        old = {k: v for k, v in config.items() if k not in ("reuse", "fidelities")}
+        store._db.execute("UPDATE stages SET config = ? WHERE study = 'pull'", (json.dumps(old),))
+        (again,) = run_study("pull", store, pool, resume=True, **{**kwargs, "budgets": [4]})
+    assert again.n_trials == 4
 
 
 def test_stopping_rule():
