@@ -430,3 +430,22 @@ def test_two_trial_campaign_on_the_real_environment(tmp_path):
     assert frame["objective"].to_numpy() == pytest.approx([10 * 0.3 / (3.4 / 5.0)] * 2)
     assert (frame["time_s"] == 0.3).all()
     assert result.n_trials == 2
+
+
+def test_the_environment_objective_runs_at_the_spacing_a_trial_sets():
+    """A multi-fidelity stage gives each trial its spacing by ``dataclasses.replace``: the
+    episode runs there, and the worker keeps one settled terrain per spacing."""
+    pytest.importorskip("taichi")
+    import dataclasses
+
+    from optim.bo import objectives as module
+    from optim.bo.objectives import EnvironmentObjective
+
+    design = {**PAPER_FIXED_GAINS, **WHEEL_OPTIMUM}
+    target = EnvironmentObjective("pull", (1.0, 0.0, 0.0), spacing=0.05, arch="cpu", max_time=0.3)
+    coarse = dataclasses.replace(target, spacing=0.08)
+    assert coarse(design)["spacing"] == 0.08 and target(design)["spacing"] == 0.05
+    assert {key[1] for key in module._WORKER_EPISODES} == {0.05, 0.08}
+    other = dataclasses.replace(target, scenario="sine")
+    assert other(design)["scenario"] == "sine"
+    assert {key[0] for key in module._WORKER_EPISODES} == {"sine"}  # another setting: rebuilt
