@@ -168,8 +168,8 @@ class RoverCRMEnv(gym.Env, EzPickle):
     limit in the time term at its last step: the return of a timeout is ``-J`` of its scored
     result (r_t at ``max_episode_time``, ``info["objective"]``), and a failure (see Episode
     end, J = NaN) returns ``-J`` with r_t taken at the limit too, so ending a run early by
-    leaving the terrain never pays, and the BO's rule of ranking failures with the worst
-    results holds for the return too. ``info`` carries the three terms as ``reward_time``,
+    leaving the terrain never pays: a failure ranks among the worst results, as the BO's
+    ``worst`` failure rule ranks it. ``info`` carries the three terms as ``reward_time``,
     ``reward_tracking`` and ``reward_power`` (they sum to the reward).
 
     ## Episode end

@@ -16,7 +16,8 @@ def penalized_objective(result: Any, penalty: float) -> float:
     A scored run (status ``"ok"`` or ``"timeout"``, ``metrics.SCORED_STATUSES``) returns its
     objective J; a failure (``"diverged"``, ``"flipped"``, ``"stuck"``, ``"left_terrain"``,
     J = NaN) returns ``penalty``. Pick a penalty above every J the optimizer can see (the
-    built-in BO's ``worst`` rule uses the worst J so far instead). A run stopped early by
+    built-in BO's ``worst`` failure rule uses the worst J so far instead; its default models
+    failures with a feasibility GP, docs/optimization.md §2). A run stopped early by
     ``prune_above`` (status ``"pruned"``) returns its ``objective_bound``, the lower bound on
     J it passed (docs/scenarios.md §8.3).
 
