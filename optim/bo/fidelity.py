@@ -66,6 +66,13 @@ class FidelityLevels:
         """The level nearest to fidelity input ``s`` [m]."""
         return min(self.spacings, key=lambda d: abs(float(self.column([d])[0]) - s))
 
+    def resolvable(self, spacing: float, wheel_radius: float) -> float:
+        """``spacing``, or the coarsest finer level that a wheel of outer radius
+        ``wheel_radius`` [m] can be built at (its marker cloud needs d0 <= r_o); the target
+        when no level can."""
+        fine_enough = [d for d in self.spacings if d <= min(spacing, wheel_radius)]
+        return fine_enough[0] if fine_enough else self.target
+
     def to_list(self) -> list[float]:
         """JSON-able (stored with the stage configuration)."""
         return list(self.spacings)

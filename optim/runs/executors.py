@@ -20,7 +20,8 @@ Statuses (docs/optimization.md §1): infrastructure outcomes, :data:`INFRASTRUCT
 say nothing about the design: an objective that raised (``"error"``), a worker lost with its
 process (``"worker_lost"``), an evaluation past the wall limit (``"hung"``). Each is retried up
 to ``max_retries`` times and then reported with that status, the trial abandoned: studies
-count it toward the budget but never show it to the GP. Everything else the objective
+count it toward the budget but never show it to the GP. An objective that refuses its input
+(``ParameterError``: ``"invalid"``) is abandoned at once. Everything else the objective
 returns (scored, failed, pruned) is a result and is not retried.
 """
 
@@ -43,8 +44,11 @@ from rover_terrain_env.validation import (
 )
 
 BACKENDS = ("process", "dask", "inline")
-#: statuses of evaluations that failed for reasons outside the design (retried, then abandoned)
-INFRASTRUCTURE_STATUSES: tuple[str, ...] = ("error", "worker_lost", "hung")
+#: statuses of evaluations that say nothing about the design's J: retried (then abandoned)
+#: infrastructure failures, and "invalid", an input the objective refused (ParameterError),
+#: which a retry cannot change
+RETRIED_STATUSES: tuple[str, ...] = ("error", "worker_lost", "hung")
+INFRASTRUCTURE_STATUSES: tuple[str, ...] = (*RETRIED_STATUSES, "invalid")
 #: result fields that record how a result was made, kept with each trial
 PROVENANCE_KEYS: tuple[str, ...] = ("formula_set", "preset", "resolution_warning")
 
@@ -74,9 +78,13 @@ class Outcome:
 def evaluate_design(objective: Callable[[Mapping[str, float]], dict], design: dict) -> Outcome:
     """Run ``objective(design)`` in a worker and time it; exceptions become status "error",
     and so does a scored status whose objective is not finite."""
+    from rover_terrain_env.validation import ParameterError as InvalidInput
+
     start = time.perf_counter()
     try:
         result = dict(objective(design))
+    except InvalidInput as error:  # e.g. a spacing too coarse for this wheel: never retried
+        return Outcome("invalid", math.nan, {}, time.perf_counter() - start, str(error))
     except Exception as error:  # a bug or bad input must not stop the campaign
         reason = "".join(traceback.format_exception_only(error)).strip()
         return Outcome("error", math.nan, {}, time.perf_counter() - start, reason)
@@ -249,7 +257,7 @@ class EvaluationPool:
             error = future.exception()
             if error is None:
                 outcome = future.result()
-                if outcome.status in INFRASTRUCTURE_STATUSES:
+                if outcome.status in RETRIED_STATUSES:
                     again.append((task, outcome.status, outcome.reason or outcome.status))
                 else:
                     finished.append((task.key, outcome))

@@ -453,9 +453,10 @@ class _MultiFidelity(_Proposer):
         """``objective`` run at ``spacing``."""
         return dataclasses.replace(objective, spacing=float(spacing))
 
-    def _start_level(self, index: int) -> float:
+    def _start_level(self, index: int, design: Mapping[str, float]) -> float:
         lower = self.levels.spacings[:-1]
-        return self.levels.target if index % 4 == 0 else lower[index % len(lower)]
+        level = self.levels.target if index % 4 == 0 else lower[index % len(lower)]
+        return self.levels.resolvable(level, design["r_o"])
 
     def propose(self, index, seen, pending, slots) -> list[_Proposal]:
         """One trial: of the start, the final recommendation, or a BO candidate; none while
@@ -466,7 +467,8 @@ class _MultiFidelity(_Proposer):
             return []  # the recommendation uses every other trial's result
         if not final and (self.in_start(index, seen) or seen.scored() < 2):
             point, kind = self.initial(index)
-            return [_Proposal(self.space.decode(point), kind, self._start_level(index))]
+            design = self.space.decode(point)
+            return [_Proposal(design, kind, self._start_level(index, design))]
         X, J = seen.arrays(self.space.dim + 1)
         started = time.perf_counter()
         if final and seen.scored() < 2:
@@ -492,9 +494,9 @@ class _MultiFidelity(_Proposer):
             np.asarray(pending).reshape(-1, self.space.dim + 1),
             seen.censored_mask(),
         )
-        return [
-            _Proposal(self.space.decode(point), "bo", level, 0.0, time.perf_counter() - started)
-        ]
+        design = self.space.decode(point)
+        level = self.levels.resolvable(level, design["r_o"])
+        return [_Proposal(design, "bo", level, 0.0, time.perf_counter() - started)]
 
 
 def _design(row: object) -> dict[str, float]:

@@ -251,3 +251,18 @@ def test_more_submissions_than_workers_wait_for_a_free_one():
 def test_a_wall_limit_needs_the_process_executor():
     with pytest.raises(ParameterError, match="process executor"):
         open_pool("inline", 1, trial_timeout_s=5.0)
+
+
+def test_an_input_the_objective_refuses_is_abandoned_without_retries(tmp_path):
+    calls = tmp_path / "calls.log"
+
+    def refuses(design):
+        with calls.open("a") as handle:
+            handle.write("call\n")
+        raise ParameterError("spacing=0.08 is out of range; allowed range (0, 0.05] m")
+
+    with open_pool("inline", 1, max_retries=2) as pool:
+        pool.submit(1, refuses, DESIGN)
+        results = _drain(pool)
+    assert results[1].status == "invalid" and "spacing=0.08" in results[1].reason
+    assert len(calls.read_text().splitlines()) == 1

@@ -107,3 +107,11 @@ def test_multifidelity_needs_an_objective_with_a_spacing_and_a_matching_target(t
             )
     with pytest.raises(ParameterError, match="feasibility"):
         MultiFidelityGenerator(5, levels, BOSettings())
+
+
+def test_a_level_coarser_than_the_wheel_falls_back_to_a_finer_one():
+    levels = FidelityLevels.create([0.08, 0.06, 0.04])
+    assert levels.resolvable(0.08, wheel_radius=0.14) == 0.08
+    assert levels.resolvable(0.08, wheel_radius=0.07) == 0.06
+    assert levels.resolvable(0.06, wheel_radius=0.05) == 0.04
+    assert levels.resolvable(0.08, wheel_radius=0.03) == 0.04  # none allows it: the target
