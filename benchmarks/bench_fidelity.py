@@ -266,13 +266,18 @@ def plot(rows: list[dict[str, Any]], summary: list[dict[str, Any]], path: Path) 
 
 def summary_markdown(summary: list[dict[str, Any]]) -> str:
     """The summary as one Markdown table: a row per (scenario, spacing)."""
-    head = "| scenario | d0 [cm] | episodes | failures | Kendall tau (designs) vs reference | "
+    head = "| scenario | d0 [cm] | episodes | failures | Kendall tau (designs) vs finer levels | "
     head += "J error vs finest, median / max | median wall [s] (reference passes) |"
     lines = [head, "|---|---|---|---|---|---|---|"]
     for r in summary:
         failures = ", ".join(f"{n} {status}" for status, n in r["failures"].items()) or "none"
-        ref = r["kendall_tau_by_finer_spacing"].get(str(r["reference_spacing"]))
-        tau = "—" if not ref or ref["tau"] is None else f"{ref['tau']:+.2f} ({ref['designs']})"
+        taus = [
+            f"{100 * float(finer):g} cm: "
+            + ("—" if t["tau"] is None else f"{t['tau']:+.2f}")
+            + f" ({t['designs']})"
+            for finer, t in r["kendall_tau_by_finer_spacing"].items()
+        ]
+        tau = "; ".join(taus) or "—"
         median, worst = r["relative_error_median"].get("J"), r["relative_error_max"].get("J")
         error = "—" if median is None else f"{100 * median:.1f} % / {100 * worst:.1f} %"
         wall = f"{r['median_wall_s']:.0f} ({r['median_wall_s_ref']:.0f})"
