@@ -45,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add(
         "--fidelities",
         default=None,
-        help="multi-fidelity BO over these spacings [m], e.g. 0.04,0.03,0.02; the finest is "
+        help="multi-fidelity BO over these spacings [m], e.g. 0.03,0.02; the finest is "
         "the target (docs/optimization.md §6)",
     )
     add("--workers", default="1", help="evaluations run in parallel (default 1)")
