@@ -234,6 +234,39 @@ def test_rl_train_then_rl_eval_on_a_tiny_configuration(tmp_path, capsys):
     assert np.isfinite(episodes[["time_s", "rms_error_m", "mean_power_w"]].to_numpy()).all()
     assert (episodes["time_s"] >= 0.7).all() and (episodes["rms_error_m"] > 0.0).all()
     assert (out / "trajectories.png").read_bytes()[:4] == b"\x89PNG"
+    # against a BO-tuned baseline, and the policy's checkpoint at the BO's simulated time
+    store = _gains_store(tmp_path / "looped.db")
+    tuned = tmp_path / "eval_tuned"
+    argv = [*evaluate, "--store", str(store), "--study", "looped", "--equal-budget"]
+    assert main([*argv, "--out", str(tuned)]) == 0
+    table = capsys.readouterr().out
+    episodes = pd.read_csv(tuned / "episodes.csv")
+    assert list(episodes["controller"]) == ["rl", "rl @ 32 steps", "pid", "pid tuned"]
+    assert "| rl - pid tuned |" in table and "BO: 2 episodes" in table
+
+
+def _gains_store(path):
+    """A store with one looped gains stage of two scored trials (3 s simulated each)."""
+    from optim.bo.space import PID_PARAMS, DesignSpace
+    from optim.runs.store import TrialStore
+
+    wheel = {"r_o": 0.1, "w_r": 1.0, "g_r": 0.15, "n_g": 8, "alpha_g": 90.0}
+    with TrialStore(path) as store:
+        space = DesignSpace.create(PID_PARAMS, wheel)
+        store.save_stage("looped", 2, {"space": space.to_dict()})
+        for index, gains in enumerate(((4.0, 0.0, 0.5), (6.0, 0.1, 1.0))):
+            params = {**wheel, **dict(zip(PID_PARAMS, gains, strict=True))}
+            trial = store.start_trial(
+                study="looped",
+                stage=2,
+                trial_index=index,
+                kind="sobol",
+                params=params,
+                spacing=0.08,
+                seed=0,
+            )
+            store.finish_trial(trial, status="ok", objective=5.0 - index, metrics={"time_s": 3.0})
+    return path
 
 
 def test_the_tuned_baseline_is_the_last_gains_stage_with_its_wheel(tmp_path):
