@@ -246,17 +246,22 @@ def plot(rows: list[dict[str, Any]], summary: list[dict[str, Any]], path: Path) 
     ax = axes[-1]
     for scenario, marker in zip(SCENARIOS, ("o", "s"), strict=True):
         levels = [s for s in summary if s["scenario"] == scenario]
-        taus = [
-            (100 * s["spacing"], s["kendall_tau"]) for s in levels if s["kendall_tau"] is not None
-        ]
+        taus = []
+        for level in levels:
+            finer = level["kendall_tau_by_finer_spacing"]
+            if finer:  # against the next finer level
+                nearest = finer[max(finer, key=float)]
+                if nearest["tau"] is not None:
+                    taus.append((100 * level["spacing"], nearest["tau"]))
         if taus:
-            ax.plot(*zip(*taus, strict=True), marker + "-", label=f"{scenario}: Kendall tau")
+            label = f"{scenario}: tau vs the next finer level"
+            ax.plot(*zip(*taus, strict=True), marker + "-", label=label)
         fails = [(100 * s["spacing"], s["failure_rate"]) for s in levels]
         ax.plot(*zip(*fails, strict=True), marker + "--", label=f"{scenario}: failure rate")
     ax.set_xlabel("particle spacing d0 [cm]")
     ax.set_ylim(-1.05, 1.05)
     ax.axhline(0.0, color="0.7", lw=0.8)
-    ax.set_title("ranking against the finest level; failures")
+    ax.set_title("ranking against the next finer level; failures")
     ax.invert_xaxis()
     ax.legend(fontsize=7)
     fig.tight_layout()
