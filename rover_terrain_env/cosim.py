@@ -9,7 +9,7 @@ One meta-step (explicit force-displacement coupling, as Chrono::FSI):
 2. advance the terrain ``exchange_interval`` SPH steps of ``terrain.dt``, the wheels moving
    rigidly with the read velocities (position extrapolated linearly, orientation rotated by
    the angular velocity) and their accelerations entering the boundary condition of the
-   markers (docs/coupling.md §3.1, docs/crm.md §8.3), the terrain wrench of each step
+   markers (docs/coupling.md §3.1, docs/terrain.md §8.3), the terrain wrench of each step
    accumulated;
 3. hand the mean wrench per wheel (force, torque about the wheel centre; world frame) to the
    vehicle and advance it ``exchange_interval * vehicle_substeps`` steps of

@@ -31,7 +31,7 @@ class EpisodeResult:
     ``time_s`` is the time limit) and NaN for a failure. ``preset`` is the scenario preset
     ("paper" or "code", docs/scenarios.md §1.5; "none" for the rig), ``objective_preset`` the
     J constants actually used. ``formula_set`` names the terrain's formula set and
-    ``terrain_settings`` holds every terrain setting (docs/crm.md §13).
+    ``terrain_settings`` holds every terrain setting (docs/terrain.md §13).
     ``resolution_warning`` is None when the spacing resolves the wheel, else what it does not
     resolve (docs/scenarios.md §9.1). ``extra`` holds
     scenario-specific results (single-wheel: slip, sinkage_m, drawbar_n, torque_nm and their

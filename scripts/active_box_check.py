@@ -1,6 +1,6 @@
 """Does J depend on the size of the active boxes? The pull test with the box doubled.
 
-Each wheel's active box reaches two support radii beyond the wheel (docs/crm.md §11); the
+Each wheel's active box reaches two support radii beyond the wheel (docs/terrain.md §11); the
 scenario's box size (0.4 m for the pull test) is a least size. If the boxes are large enough,
 doubling that size must leave J unchanged. This runs the smallest and the largest wheel of
 the design box at both sizes, journaled (one JSON line per finished run, skipped on a rerun),

@@ -3,7 +3,7 @@
 The single-wheel rig (docs/scenarios.md §7) drives the default wheel up a slope with its
 carriage free in x and z; the steady slip 1 - v / (omega r_o) measures traction (the less
 slip, the more traction). Each variant changes one choice against a base: the formula set and
-its switches (docs/crm.md §13.3), the active box (docs/crm.md §11) and the particle spacing.
+its switches (docs/terrain.md §13.3), the active box (docs/terrain.md §11) and the particle spacing.
 Results are journaled (one JSON line per finished run, skipped on a rerun), then tabulated and
 plotted; docs/traction.md discusses them.
 

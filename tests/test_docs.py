@@ -13,12 +13,14 @@ SOURCES = sorted(
     for folder in ("rover_terrain_env", "optim", "validation", "tests", "benchmarks")
     for path in (ROOT / folder).rglob("*.py")
 )
-#: "docs/crm.md §5.3", "docs/crm.md §9.2, §14.1" or a bare "docs/vehicle.md"
+#: "docs/terrain.md §5.3", "docs/terrain.md §9.2, §14.1" or a bare "docs/vehicle.md"
 CITATION = re.compile(r"docs/([a-z_]+\.md)((?:,? ?§\d+(?:\.\d+)*)*)")
 SECTION = re.compile(r"§(\d+(?:\.\d+)*)")
 #: notes that were never part of the repository
+#: (any path: the repository's own pages have names of their own, so that a citation can
+#: never be mistaken for one of these)
 OUTSIDE_NOTES = re.compile(
-    r"(?<![\w/])(crm|wheelopt-code|artcar|DESIGN|INTERFACES|ecosystem)\.md|paper-methods\.tex"
+    r"(?<![\w-])(crm|wheelopt-code|artcar|DESIGN|INTERFACES|ecosystem)\.md|paper-methods\.tex"
 )
 
 

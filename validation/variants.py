@@ -35,7 +35,7 @@ VARIANTS: dict[str, tuple[Soil, SPHSettings, str]] = {
     "free_slip": (
         Soil(mu_s=SAND_MU, mu_2=SAND_MU),
         SPHSettings(wall_slip="free_slip"),
-        "free-slip floor and walls (docs/crm.md §8.3)",
+        "free-slip floor and walls (docs/terrain.md §8.3)",
     ),
     "no_shifting": (
         Soil(mu_s=SAND_MU, mu_2=SAND_MU),

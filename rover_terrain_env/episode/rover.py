@@ -97,10 +97,10 @@ DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 #: neighbour lists of rover episodes are reused for up to this many SPH steps (the paper's
 #: code: ``num_proximity_search_steps = 10``), with a skin that triggers an earlier rebuild
 ROVER_REBUILD_INTERVAL = 10
-#: neighbour-list skin [h] of rover episodes (chosen by measurement: docs/crm.md §14.2)
+#: neighbour-list skin [h] of rover episodes (chosen by measurement: docs/terrain.md §14.2)
 ROVER_NEIGHBOR_SKIN = 0.3
 #: fixed SPH step of rover episodes, dt = ROVER_CFL h / c (c: the fastest elastic wave of the
-#: formula set); below the paper's 0.74, which diverges at coarse spacings (docs/crm.md §9.2,
+#: formula set); below the paper's 0.74, which diverges at coarse spacings (docs/terrain.md §9.2,
 #: §14.1)
 ROVER_CFL = 0.6
 

@@ -1,6 +1,6 @@
 """CRM granular terrain solved with SPH in Taichi (Chrono::CRM formulation).
 
-The formulation as implemented is in docs/crm.md.
+The formulation as implemented is in docs/terrain.md.
 
 Public API: :class:`CRMTerrain`, :class:`Soil`, :class:`SPHSettings`, :class:`TerrainState`,
 :class:`TerrainDivergenceError`. Importing this package initialises nothing; Taichi starts when

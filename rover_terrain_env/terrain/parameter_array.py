@@ -30,16 +30,16 @@ BCE_SIGN = 16  # -1: Adami-consistent hydrostatic term, +1: paper-era
 XSPH_EPS = 17  # XSPH epsilon [-]
 PPST_PUSH = 18  # PPST push coefficient [-]
 PPST_PULL = 19  # PPST pull coefficient [-]
-PPST_SPACING = 20  # PPST fictitious spacing 1.241 d0 [m] (Hu et al. 2021, docs/crm.md §6)
+PPST_SPACING = 20  # PPST fictitious spacing 1.241 d0 [m] (Hu et al. 2021, docs/terrain.md §6)
 FS_THRESHOLD = 21  # free-surface threshold of the chosen test [-]
 SPEED_LIMIT = 22  # divergence speed bound [m/s]
 DOMAIN_LO = 23  # 23:26 lower corner of the box soil must stay in [m] (set once built)
 DOMAIN_HI = 26  # 26:29 its upper corner [m]
-WAVE_SPEED = 29  # fastest elastic signal, max(c_s, P-wave speed) [m/s] (docs/crm.md §9.2)
+WAVE_SPEED = 29  # fastest elastic signal, max(c_s, P-wave speed) [m/s] (docs/terrain.md §9.2)
 FREE_SLIP = 30  # 1: fixed walls mirror only the normal velocity (free slip), 0: no slip
 COUNT = 31
 
-PPST_SPACING_FACTOR = 1.241  # fictitious spacing over d0 (docs/crm.md §6)
+PPST_SPACING_FACTOR = 1.241  # fictitious spacing over d0 (docs/terrain.md §6)
 
 
 def pack_parameters(

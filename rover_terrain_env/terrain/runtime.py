@@ -83,7 +83,7 @@ def small_loops_serial() -> bool:
 
     True on the CPU: handing a parallel loop to Taichi's thread pool costs more there than one
     thread needs for a pass over the body markers or the bookkeeping of the working set
-    (docs/crm.md §14.3). False on a GPU, where a serial loop runs on a single thread.
+    (docs/terrain.md §14.3). False on a GPU, where a serial loop runs on a single thread.
     """
     return on_cpu()
 

@@ -1,9 +1,9 @@
 """Numerical settings of the SPH solver and the named formula sets.
 
 Every default names its source. "paper" refers to the settings of the co-design paper's public
-code (docs/crm.md §13.1) and the paper-era Chrono::CRM formulas (docs/crm.md §13);
+code (docs/terrain.md §13.1) and the paper-era Chrono::CRM formulas (docs/terrain.md §13);
 "HEAD" to current Project Chrono. Where the two differ the choice is an option here, and the
-formula switches come in two named sets (:data:`FORMULA_SETS`, docs/crm.md §13.3):
+formula switches come in two named sets (:data:`FORMULA_SETS`, docs/terrain.md §13.3):
 ``"paper_code"``, the formulas the paper's runs used, and ``"chrono"``, current Project
 Chrono's, the default.
 """
@@ -56,17 +56,18 @@ class SPHSettings:
             :data:`FORMULA_SETS`); a switch given explicitly overrides its set's value, and
             :attr:`formula_set` then reports ``"custom"``.
         kernel: "wendland" (Wendland C2, the paper's choice) or "cubic" (cubic spline, the
-            Chrono library default); support radius 2h for both (docs/crm.md §2.2).
+            Chrono library default); support radius 2h for both (docs/terrain.md §2.2).
         h_factor: smoothing length over spacing, h = h_factor * d0 [-]; 1.2 (paper and Chrono
-            default, docs/crm.md §2.2). Range [1.0, 1.5]: 3 BCE layers need h_factor <= 1.5 (§4.1).
+            default, docs/terrain.md §2.2). Range [1.0, 1.5]: 3 BCE layers need
+            h_factor <= 1.5 (docs/terrain.md §4.1).
         viscosity: "bilateral" (recommended for CRM, the paper's) or "unilateral" Monaghan
-            artificial viscosity (docs/crm.md §4.3).
+            artificial viscosity (docs/terrain.md §4.3).
         viscosity_alpha: alpha of the artificial viscosity [-]; 0.2 (paper code).
-        shifting: particle shifting added to the position update only (docs/crm.md §6);
+        shifting: particle shifting added to the position update only (docs/terrain.md §6);
             "ppst_xsph" is the paper's.
         xsph_eps: XSPH epsilon [-]; 0.5 (paper code).
         ppst_push, ppst_pull: PPST push / pull coefficients [-]; 3.0 / 1.0 (paper code).
-        free_surface: free-surface test; flagged particles carry zero stress (docs/crm.md §7).
+        free_surface: free-surface test; flagged particles carry zero stress (docs/terrain.md §7).
             "kernel_sum" (paper-era: sum_j W_ij V0 below ``kernel_sum_threshold``),
             "divergence" (HEAD: div r below ``divergence_threshold``) or "none"; None: the
             formula set's.
@@ -76,31 +77,32 @@ class SPHSettings:
             code, used for the paper's results) or "head" K tr(D) (hypoelastic exact); the
             effective moduli of each: ``Soil.effective_moduli``. None: the formula set's.
         tension_cutoff: "paper": if p_trial < -c/mu_s the stress is zeroed; "head": p_trial is
-            clamped at 0 and tau_max = mu p + c kept (docs/crm.md §5.4). None: the set's.
+            clamped at 0 and tau_max = mu p + c kept (docs/terrain.md §5.4). None: the set's.
         bce_stress_sign: sign of the hydrostatic term of the Adami stress extrapolation:
             "adami" (the sign consistent with Adami et al. 2012 and Chrono >= 10.0: the
             paper-era "+" is a sign slip that makes wall pressure *lower* than the soil's)
             or "paper" (the paper-era "+", kept for reproduction). None: the set's.
         bce_acceleration: the marker acceleration a_w in the Adami hydrostatic term
-            (docs/crm.md §8.3): "body" (default) takes the body's translational acceleration
+            (docs/terrain.md §8.3): "body" (default) takes the body's translational acceleration
             only; "rigid" each marker's full rigid-body acceleration a_b + al x r +
             w x (w x r), as Chrono does. Not part of a formula set: with "rigid" the
             centripetal term of a spinning wheel turns the contact pressure into suction
             that cohesionless soil cannot exert (it does not co-rotate with the rim).
         wall_slip: velocity of fixed walls in the Adami extrapolation: "no_slip" (default,
             the mean soil velocity mirrored) or "free_slip" (only its normal part mirrored,
-            the normal estimated from the soil's weighted positions; docs/crm.md §8.3).
+            the normal estimated from the soil's weighted positions; docs/terrain.md §8.3).
         density_reset: reset the density to rho after every stress update (both RK2
-            stages), as Chrono does for mu(I) (docs/crm.md §4.1): the density stays uniform and the
-            pair sums use constants. False integrates the continuity equation and uses
-            rho_i, rho_j and V_j = m / rho_j in the sums (HEAD "density as a state").
+            stages), as Chrono does for mu(I) (docs/terrain.md §4.1): the density stays
+            uniform and the pair sums use constants. False integrates the continuity
+            equation and uses rho_i, rho_j and V_j = m / rho_j in the sums (HEAD "density as
+            a state").
         cfl_factor: fixed step dt = cfl_factor * h / c [-], c the fastest elastic signal
             (the larger of c_s and the P-wave speed of the effective moduli,
-            ``Soil.wave_speed``); 0.4 (Chrono's demos use 0.28-0.5, docs/crm.md §9.2).
+            ``Soil.wave_speed``); 0.4 (Chrono's demos use 0.28-0.5, docs/terrain.md §9.2).
         time_step: fixed dt [s] overriding the CFL rule; None uses the rule.
         variable_time_step: recompute dt after every step from the CFL rule of Chrono HEAD,
             dt = variable_cfl * min_i min(h / (c + max_j |h mu_ij|), sqrt(h / |a_i|)),
-            capped at the fixed dt (docs/crm.md §9.3).
+            capped at the fixed dt (docs/terrain.md §9.3).
         variable_cfl: the factor of the variable rule [-]; 0.3 (Chrono HEAD).
         rebuild_interval: neighbour lists are rebuilt at least every k steps [-]; 1 (Chrono
             default; the paper code used 10). Lists built with a skin are also rebuilt early
@@ -114,11 +116,11 @@ class SPHSettings:
             fastest: lists live ~7 steps; a wider skin costs more in the pair loops than it
             saves in rebuilds (candidates grow like (1 + skin/2)^3).
         active_margin: extended active box = active box inflated by this many h on every side
-            [-]; 4 (2 * support radius / h, docs/crm.md §11).
+            [-]; 4 (2 * support radius / h, docs/terrain.md §11).
         active_body_margin: each active box reaches at least this many support radii (2h)
             beyond its body's farthest marker [-], in [1.5, 10]; 2. Every soil particle a
             marker can pair with is then active, so it receives the reaction of the force it
-            exerts on the body (docs/crm.md §11).
+            exerts on the body (docs/terrain.md §11).
         speed_limit_factor: a soil particle faster than this times c_s counts as divergence.
         domain_margin: soil farther than this outside the initial bounding box of all
             particles has left the domain [m]; 0.5.

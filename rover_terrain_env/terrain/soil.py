@@ -13,7 +13,7 @@ from rover_terrain_env.validation import (
     check_range,
 )
 
-#: volumetric stress-rate variants (docs/crm.md §5.2)
+#: volumetric stress-rate variants (docs/terrain.md §5.2)
 BULK_RATES = ("paper", "head")
 
 
@@ -40,7 +40,7 @@ class ElasticModuli:
 class Soil:
     """Material of the continuum granular soil (CRM, mu(I) rheology).
 
-    Defaults are the paper's sine-test soil (docs/crm.md §13.1: rho 1700, E 1e6,
+    Defaults are the paper's sine-test soil (docs/terrain.md §13.1: rho 1700, E 1e6,
     nu 0.3, I0 0.04, d 0.005, c 0, mu_s = mu_2 = 0.6).
 
     Attributes:
@@ -89,12 +89,12 @@ class Soil:
 
     @property
     def sound_speed(self) -> float:
-        """c_s = sqrt(K / rho) [m/s], the CRM convention (docs/crm.md §3)."""
+        """c_s = sqrt(K / rho) [m/s], the CRM convention (docs/terrain.md §3)."""
         return math.sqrt(self.bulk_modulus / self.rho)
 
     def effective_moduli(self, bulk_rate: str) -> ElasticModuli:
         """The elastic moduli the stress update really applies with volumetric rate
-        ``bulk_rate`` ("paper": K tr(D)/3, "head": K tr(D); docs/crm.md §3, §5.2).
+        ``bulk_rate`` ("paper": K tr(D)/3, "head": K tr(D); docs/terrain.md §3, §5.2).
 
         The shear part is always 2 G D'; the volumetric part is K_eff tr(D) with K_eff = K/3
         or K. For the paper's soil (E 1e6 Pa, nu 0.3) "paper" gives E_eff = 0.79e6 Pa and
@@ -113,7 +113,7 @@ class Soil:
 
     def wave_speed(self, bulk_rate: str) -> float:
         """Fastest elastic signal speed [m/s]: the larger of c_s and the P-wave speed of
-        the effective moduli; the time step must resolve it (docs/crm.md §9.2)."""
+        the effective moduli; the time step must resolve it (docs/terrain.md §9.2)."""
         return max(self.sound_speed, self.effective_moduli(bulk_rate).p_wave_speed)
 
     def to_dict(self) -> dict[str, float]:

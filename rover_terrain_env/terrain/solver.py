@@ -15,7 +15,7 @@ Typical use (world frame z-up, SI units)::
 Time step rule: unless ``settings.time_step`` is given, ``dt = cfl_factor * h / c`` with
 h = h_factor * spacing and c the fastest elastic signal, the larger of c_s = sqrt(K / rho) and
 the P-wave speed of the formula set's effective moduli (``Soil.wave_speed``; for the default
-soil c = 28.1 m/s with the "chrono" formulas, c_s = 22.1 m/s with "paper_code"; docs/crm.md
+soil c = 28.1 m/s with the "chrono" formulas, c_s = 22.1 m/s with "paper_code"; docs/terrain.md
 §9.2). With ``variable_time_step`` the next step is
 ``min(fixed, variable_cfl * min_i min(h/(c + max_j |h mu_ij|), sqrt(h/|a_i|)))``
 with c the fastest elastic signal (``Soil.wave_speed``).
@@ -69,7 +69,7 @@ DEFAULT_ACTIVE_BOX = (
     0.4,
     0.4,
     0.4,
-)  # full size of the active box [m] (paper code, docs/crm.md §11)
+)  # full size of the active box [m] (paper code, docs/terrain.md §11)
 _MIN_VARIABLE_DT = 1.0e-6  # floor of the variable step [s] (Chrono ChFsiSystem)
 _TIGHT_FLOOR = 0.02  # least widening of the tightened lists, times h [-]
 
@@ -206,7 +206,7 @@ class CRMTerrain:
         The body starts at the origin with identity orientation and zero velocity; call
         :meth:`set_body_state` before stepping. Markers should lie on (about) the terrain
         spacing, in >= 3 layers: each carries the soil particle mass in the SPH sums, so a
-        denser cloud pushes harder (docs/crm.md §8.1). Returns the body id.
+        denser cloud pushes harder (docs/terrain.md §8.1). Returns the body id.
         """
         self._body_markers.append(builders.check_markers(markers))
         row = np.zeros((1, BODY_STATE_WIDTH), np.float32)
@@ -235,7 +235,7 @@ class CRMTerrain:
         so every soil particle a marker pairs with is integrated and takes the reaction of the
         force it exerts on the body (:meth:`active_boxes` gives the boxes in use). Soil
         outside every box keeps its position and stress; its velocity is set to zero, as in
-        Chrono (docs/crm.md §11). With active domains on and no body, no soil is integrated.
+        Chrono (docs/terrain.md §11). With active domains on and no body, no soil is integrated.
         Boxes follow the bodies at every neighbour rebuild, and a body that drifts far enough
         from its box's centre for its markers to reach frozen soil forces a rebuild.
         """

@@ -1,4 +1,4 @@
-"""The acceleration in the boundary's hydrostatic term of a spinning body (docs/crm.md §8.3).
+"""The acceleration in the boundary's hydrostatic term of a spinning body (docs/terrain.md §8.3).
 
 A rim spinning in place at omega has a centripetal acceleration omega^2 R at every marker.
 With ``bce_acceleration="rigid"`` (Chrono's choice) it enters the Adami term, and the markers

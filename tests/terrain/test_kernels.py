@@ -1,4 +1,4 @@
-"""Smoothing kernels: normalisation, gradient, support (docs/crm.md §2.2)."""
+"""Smoothing kernels: normalisation, gradient, support (docs/terrain.md §2.2)."""
 
 from __future__ import annotations
 
@@ -77,8 +77,8 @@ def test_compact_support_and_symmetry(kernel):
 
 @pytest.mark.parametrize("kernel", KERNELS)
 def test_particle_mass_is_close_to_rho_d0_cubed(kernel):
-    """m = rho / sum_lattice W at h = 1.2 d0 is within 2 % of rho d0^3 (docs/crm.md §2.3 computes
-    0.999 for the cubic spline; the Wendland lattice sum at this h is ~1.7 % high)."""
+    """m = rho / sum_lattice W at h = 1.2 d0 is within 2 % of rho d0^3 (docs/terrain.md §2.3
+    computes 0.999 for the cubic spline; the Wendland lattice sum at this h is ~1.7 % high)."""
     d0 = 0.02
     m = particle_mass(kernel, d0, 1.2 * d0, 1700.0)
     assert m == pytest.approx(1700.0 * d0**3, rel=0.02)

@@ -3,7 +3,7 @@
 Two geometries: an axisymmetric column (a cylinder of radius ``COLUMN_RADIUS`` on a square
 floor, built on the lattice as slabs one spacing thick) and a quasi-2-D column (length
 ``COLUMN_LENGTH`` against the back wall of a channel ``CHANNEL_WIDTH`` wide). The column starts
-at rest with zero stress (docs/crm.md §2.1) and is released at t = 0, which stands for the
+at rest with zero stress (docs/terrain.md §2.1) and is released at t = 0, which stands for the
 quick lift of the experiments' gate. The run ends when the kinetic energy has fallen below
 ``REST_FRACTION`` of its peak after at least ``MIN_TIMES`` sqrt(h_i / g), or at
 ``MAX_TIMES`` sqrt(h_i / g); Lube et al. (2004) saw the flow stop at about 3 sqrt(h_i / g).

@@ -1,6 +1,6 @@
 """Uniform cell grid: activity flags, counting sort by cell, reordering, CSR neighbour lists.
 
-One rebuild (docs/crm.md §10, done here with a counting sort instead of a radix sort):
+One rebuild (docs/terrain.md §10, done here with a counting sort instead of a radix sort):
 
 1. flag every stored particle active / extended-active (active-domain boxes) and give each
    extended-active particle its cell's sort key (:func:`cell_index`: x-tiles of ``TILE``
@@ -30,7 +30,7 @@ Cells are cubes of half the list radius, searched +-2 cells around a particle's 
 Particles outside the grid are clamped into the border cells, which keeps the search exact:
 a neighbour within the radius of a clamped particle is always in the clamped 5 x 5 x 5 block
 (the row pruning measures from the particle clamped into the grid). The tiled order serves
-the pair records' locality (docs/crm.md §14.3).
+the pair records' locality (docs/terrain.md §14.3).
 """
 
 import taichi as ti
@@ -115,7 +115,7 @@ def flag_and_count(
         if t == SOIL and is_act == 0:
             v[i] = ti.math.vec3(
                 0.0
-            )  # Chrono zeroes the velocity of inactive soil (docs/crm.md §11)
+            )  # Chrono zeroes the velocity of inactive soil (docs/terrain.md §11)
         act[i] = ti.cast(is_act, ti.i8)
         k = sentinel
         if is_ext == 1:  # the others are never gathered: no count (one hot bin otherwise)

@@ -4,7 +4,7 @@ All particles sit on one lattice of pitch d0 with nodes at ((i + 1/2) d0, (j + 1
 (k + 1/2) d0), so boxes added separately line up. A soil box [lo, hi] takes the nodes inside
 it; with lo and hi on multiples of d0 the particle volumes tile the box exactly and the soil
 surface is at hi_z. Boundary (BCE) walls take ``layers`` node layers just outside a region,
-so the first wall layer sits one d0 from the outermost soil layer (docs/crm.md §8.1).
+so the first wall layer sits one d0 from the outermost soil layer (docs/terrain.md §8.1).
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ import numpy as np
 from rover_terrain_env.terrain.particles.arrays import BODY, SOIL, WALL
 from rover_terrain_env.validation import ParameterError, check_range
 
-BCE_LAYERS = 3  # layers of boundary markers (Chrono default; needs h/d0 <= 1.5, docs/crm.md §8.1)
+#: layers of boundary markers (Chrono default; needs h/d0 <= 1.5, docs/terrain.md §8.1)
+BCE_LAYERS = 3
 _TOL = 1e-6  # relative tolerance on lattice membership [-]
 
 

@@ -3,7 +3,7 @@
 On the CPU they are numpy arrays: Taichi kernels take a numpy argument in place, so writing
 one before a launch or reading it after is a plain memory access. A Taichi ``to_numpy`` or
 ``from_numpy`` instead launches a copy kernel, mostly thread-pool dispatch (its cost is in
-docs/crm.md §14.3). On a GPU they are Taichi ndarrays in device memory, copied explicitly
+docs/terrain.md §14.3). On a GPU they are Taichi ndarrays in device memory, copied explicitly
 (a numpy argument there would be copied to the device and back at every launch).
 
 :func:`host_array` makes one for the running arch, :func:`read` returns its values as numpy

@@ -3,7 +3,7 @@
 The pair loops read, for every neighbour j, its position, velocity, stress, density and type.
 Kept in separate arrays these are four or five scattered loads per pair; packed into one
 64-byte record per working particle they are one cache line (with the tiled sort order of
-:mod:`rover_terrain_env.terrain.neighbors.grid`; the measured gain is in docs/crm.md §14.3).
+:mod:`rover_terrain_env.terrain.neighbors.grid`; the measured gain is in docs/terrain.md §14.3).
 Records are a copy: the RK2 stage
 advances the separate working arrays, and :func:`pack_records` refreshes the copy before
 each stage.

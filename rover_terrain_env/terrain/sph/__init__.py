@@ -1,3 +1,3 @@
 """The SPH physics of the CRM soil: smoothing kernels, the right-hand side, the stress update, the
-boundary extrapolation and the body wrench (docs/crm.md).
+boundary extrapolation and the body wrench (docs/terrain.md).
 """

@@ -1,4 +1,5 @@
-"""Adami-type extrapolation of velocity (no slip) and stress onto BCE markers (docs/crm.md §8.3).
+"""Adami-type extrapolation of velocity (no slip) and stress onto BCE markers
+(docs/terrain.md §8.3).
 
 Run at the start of every RK2 stage. For a marker w with soil neighbours f,
 W_wf = W(|r_w - r_f|):
@@ -11,7 +12,7 @@ with sign = -1 (Adami-consistent, default) or +1 (paper-era). The prescribed vel
 acceleration are the rigid-body motion at a body marker and zero at a wall. With
 ``settings.wall_slip = "free_slip"`` a wall marker mirrors only the normal part of the mean
 soil velocity v_m, v_w = v_m - 2 (v_m . n) n, with n along sum_f rho_f (r_w - r_f) W_wf
-(docs/crm.md §8.3). A marker without
+(docs/terrain.md §8.3). A marker without
 soil neighbours gets zero velocity and stress. The results go into the markers' pair
 records (:mod:`rover_terrain_env.terrain.particles.records`), which the stage kernel reads next.
 """

@@ -2,8 +2,8 @@
 
 For every active soil particle i (sums over its neighbours j within 2h, BCE included):
 
-* momentum (docs/crm.md §4.2): a_i = sum_j m (sigma_i/rho_i^2 + sigma_j/rho_j^2) . grad_i W_ij
-  + artificial viscosity (docs/crm.md §4.3):
+* momentum (docs/terrain.md §4.2): a_i = sum_j m (sigma_i/rho_i^2 + sigma_j/rho_j^2) . grad_i W_ij
+  + artificial viscosity (docs/terrain.md §4.3):
   sum_j m alpha h c_s 2/(rho_i+rho_j) mu_ij grad_i W_ij with
   mu_ij = v_ij . r_ij / (r^2 + 0.01 h^2) (bilateral: always; unilateral: only if approaching)
   + gravity;
@@ -40,9 +40,9 @@ SHIFT_CODES = {"none": 0, "xsph": 1, "ppst": 2, "ppst_xsph": 3}
 #: free-surface codes (compile-time)
 FREE_SURFACE_CODES = {"none": 0, "kernel_sum": 1, "divergence": 2}
 
-_MIN_DIST = 0.01  # pairs closer than 0.01 h are separated to 0.01 h along x (docs/crm.md §2.2)
-_VISC_EPS = 0.01  # mu_ij regulariser, times h^2 (docs/crm.md §4.3)
-_PPST_RANGE = 1.25  # PPST acts within 1.25 fictitious spacings (docs/crm.md §6)
+_MIN_DIST = 0.01  # pairs closer than 0.01 h are separated to 0.01 h along x (docs/terrain.md §2.2)
+_VISC_EPS = 0.01  # mu_ij regulariser, times h^2 (docs/terrain.md §4.3)
+_PPST_RANGE = 1.25  # PPST acts within 1.25 fictitious spacings (docs/terrain.md §6)
 _PPST_FLOOR = -0.1  # lower clamp of the PPST overlap [-]
 _PPST_LIMIT = 0.05  # PPST shift speed at most 5 % of the particle speed [-]
 
@@ -51,7 +51,7 @@ _PPST_LIMIT = 0.05  # PPST shift speed at most 5 % of the particle speed [-]
 def ppst_term(
     rij: ti.math.vec3, r: ti.f32, spacing: ti.f32, push: ti.f32, pull: ti.f32
 ) -> ti.math.vec3:
-    """PPST shift direction of one pair (docs/crm.md §6); spacing [m], push / pull [-]."""
+    """PPST shift direction of one pair (docs/terrain.md §6); spacing [m], push / pull [-]."""
     out = ti.math.vec3(0.0)
     if r < _PPST_RANGE * spacing:
         overlap = 1.0 - r * (1.0 / spacing)  # (spacing - r) / spacing; 1/spacing is hoisted
@@ -77,7 +77,7 @@ def pair_kinematics(
 ):
     """(r_ij, r, W, grad_i W, mu_ij) of a pair within the support, for r_ij = x_i - x_j [m]
     and v_ij = v_i - v_j [m/s]; pairs closer than 0.01 h are separated to 0.01 h along x
-    (docs/crm.md §2.2); mu_ij = v_ij . r_ij / (r^2 + 0.01 h^2) [1/s] (docs/crm.md §4.3)."""
+    (docs/terrain.md §2.2); mu_ij = v_ij . r_ij / (r^2 + 0.01 h^2) [1/s] (docs/terrain.md §4.3)."""
     r = ti.sqrt(r2)
     min_dist = _MIN_DIST * h
     if r < min_dist:

@@ -8,7 +8,7 @@ import taichi as ti
 from rover_terrain_env.terrain import parameter_array as par
 from rover_terrain_env.terrain.particles.arrays import F1, vec6
 
-_EPS = 1.0e-9  # regularisation of I, mu(I) and the radial scaling (docs/crm.md §5.3)
+_EPS = 1.0e-9  # regularisation of I, mu(I) and the radial scaling (docs/terrain.md §5.3)
 
 
 @ti.func
@@ -28,7 +28,7 @@ def stress_dot(s: vec6, g: ti.math.vec3) -> ti.math.vec3:
 
 @ti.func
 def jaumann_rate(s: vec6, L: ti.math.mat3, prm: F1) -> vec6:
-    """d sigma/dt = 2G (D - tr(D)/3 I) + K_v tr(D) I + W sigma - sigma W (docs/crm.md §5.1).
+    """d sigma/dt = 2G (D - tr(D)/3 I) + K_v tr(D) I + W sigma - sigma W (docs/terrain.md §5.1).
 
     L is the velocity gradient dv_a/dx_b [1/s]; K_v is K/3 (paper-era) or K (HEAD).
     """
@@ -56,7 +56,7 @@ def equivalent_shear(dev: vec6) -> ti.f32:
 
 @ti.func
 def return_map(s_trial: vec6, s_old: vec6, dt: ti.f32, free_surface: ti.i32, prm: F1) -> vec6:
-    """Radial return of the trial stress onto the mu(I) cone (docs/crm.md §5.3).
+    """Radial return of the trial stress onto the mu(I) cone (docs/terrain.md §5.3).
 
     s_old is the stress at the start of the step; dt [s] the sub-step that produced s_trial.
     Free-surface particles get zero stress.

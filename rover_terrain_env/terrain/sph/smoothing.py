@@ -1,4 +1,4 @@
-"""SPH smoothing kernels W(r, h) and gradients as Taichi functions (docs/crm.md §2.2).
+"""SPH smoothing kernels W(r, h) and gradients as Taichi functions (docs/terrain.md §2.2).
 
 Both kernels have support radius 2h and are normalised in 3-D. ``kind`` is a compile-time
 constant: :data:`WENDLAND` or :data:`CUBIC`. Gradients are taken with respect to the first
@@ -15,7 +15,7 @@ WENDLAND = 0
 CUBIC = 1
 KERNEL_CODES = {"wendland": WENDLAND, "cubic": CUBIC}
 
-#: support radius over smoothing length, both kernels (docs/crm.md §2.2)
+#: support radius over smoothing length, both kernels (docs/terrain.md §2.2)
 SUPPORT_OVER_H = 2.0
 
 _WENDLAND_NORM = 21.0 / (256.0 * math.pi)  # 3-D Wendland C2 with support 2h
@@ -103,7 +103,7 @@ def lattice_offsets(spacing: float, half_width: int = 10) -> np.ndarray:
 def particle_mass(kernel: str, spacing: float, h: float, rho: float) -> float:
     """Marker mass m = rho / sum_lattice W [kg] on a 21^3 lattice, as Chrono does.
 
-    See docs/crm.md §2.3.
+    See docs/terrain.md §2.3.
     """
     w, _ = evaluate_kernel(kernel, lattice_offsets(spacing), h)
     return float(rho / w.sum())

@@ -1,7 +1,7 @@
 """Deterministic reduction of the body-marker forces to one wrench per body (no float atomics).
 
 Stage 2 of an RK2 step leaves a_k in ``work.acc`` for every body marker k; the soil pushes on
-the body with F_k = m a_k (docs/crm.md §8.4). Per body b, with origin p_b (world frame):
+the body with F_k = m a_k (docs/terrain.md §8.4). Per body b, with origin p_b (world frame):
 
     F_b = sum_k F_k,    T_b = sum_k (x_k - p_b) x F_k    over the markers k of b.
 

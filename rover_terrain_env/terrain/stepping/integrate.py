@@ -67,7 +67,7 @@ def place_markers(
     """Rigid marker motion: x = p + R r, v = v_b + w x R r, and the acceleration that enters
     the boundary's hydrostatic term: a = a_b + al x R r + w x (w x R r) with ``rotational`` = 1
     (the marker's own rigid acceleration), a = a_b with 0 (the body's translation only;
-    docs/crm.md §8.3)."""
+    docs/terrain.md §8.3)."""
     ti.loop_config(serialize=ti.static(small_loops_serial()))
     for k in range(m):
         b = body[k]

@@ -10,7 +10,7 @@ wrench.
 
 The six kernels run as one compute graph (``ti.graph``): one launch from Python, whose
 arguments are set in C++ (launched one by one, the Python launch path of their ~120 arguments
-costs more than the work of the smaller kernels: docs/crm.md §14.3). The graph is compiled
+costs more than the work of the smaller kernels: docs/terrain.md §14.3). The graph is compiled
 once per set of compile-time switches; each run is handed its arrays.
 """
 
