@@ -91,10 +91,12 @@ def compare_fits(name: str, n: int, seed: int) -> dict[str, object]:
         generator = CandidateGenerator(d, settings, seed)
         with exact_cached_settings(n):
             started = time.perf_counter()
-            generator._fit_hyperparameters(train_X, train_Y, np.random.default_rng([seed, n]))
+            hyper = generator.fit_hyperparameters(
+                train_X, train_Y, np.random.default_rng([seed, n])
+            )
             record[f"{path}_fit_s"] = time.perf_counter() - started
             model = build_model(train_X, train_Y)
-            model.load_state_dict(generator._hyper, strict=False)
+            model.load_state_dict(hyper, strict=False)
             model.eval()
             models[path] = model
             record[f"{path}_held_out"] = _held_out(model, X_test, y_test)

@@ -183,9 +183,23 @@ class MultiFidelityGenerator:
         model.requires_grad_(False)
         return model
 
+    def _search_settings(self, width: int) -> dict:
+        """The keyword arguments of BoTorch's acquisition optimizers shared by this class: one
+        candidate in the unit cube of ``width`` dimensions, the restarts and L-BFGS-B limits of
+        the settings."""
+        import torch
+
+        s = self.settings
+        return {
+            "bounds": torch.stack([torch.zeros(width), torch.ones(width)]).to(torch.float64),
+            "q": 1,
+            "num_restarts": s.num_restarts,
+            "raw_samples": s.raw_samples,
+            "options": {"batch_limit": 5, "maxiter": s.maxiter},
+        }
+
     def _target_maximum(self, model):
         """The design maximizing the posterior mean at the target fidelity, and that mean."""
-        import torch
         from botorch.acquisition import FixedFeatureAcquisitionFunction, PosteriorMean
         from botorch.optim import optimize_acqf
 
@@ -193,15 +207,7 @@ class MultiFidelityGenerator:
         mean_at_target = FixedFeatureAcquisitionFunction(
             PosteriorMean(model), d=d + 1, columns=[d], values=[1.0]
         )
-        bounds = torch.stack([torch.zeros(d), torch.ones(d)]).to(torch.float64)
-        x, value = optimize_acqf(
-            mean_at_target,
-            bounds,
-            q=1,
-            num_restarts=self.settings.num_restarts,
-            raw_samples=self.settings.raw_samples,
-            options={"batch_limit": 5, "maxiter": self.settings.maxiter},
-        )
+        x, value = optimize_acqf(mean_at_target, **self._search_settings(d))
         return x.detach().reshape(-1).numpy(), value.detach()
 
     def recommend(
@@ -265,17 +271,12 @@ class MultiFidelityGenerator:
             cost_aware_utility=utility,
             project=lambda Z: project_to_target_fidelity(Z, d=d + 1, target_fidelities={d: 1.0}),
         )
-        bounds = torch.stack([torch.zeros(d + 1), torch.ones(d + 1)]).to(torch.float64)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # line-search stops on flat regions
             candidate, _ = optimize_acqf_mixed(
                 acquisition,
-                bounds,
-                q=1,
-                num_restarts=self.settings.num_restarts,
-                raw_samples=self.settings.raw_samples,
                 fixed_features_list=[{d: float(s)} for s in levels.column(levels.spacings)],
-                options={"batch_limit": 5, "maxiter": self.settings.maxiter},
+                **self._search_settings(d + 1),
             )
         point = candidate.detach().reshape(-1).numpy()
         return point[:d], levels.spacing(float(point[d]))

@@ -334,7 +334,7 @@ class CandidateGenerator:
             t0 = time.perf_counter()
             refit = self.needs_refit(len(Jt))
             if refit:
-                self._fit_hyperparameters(*_tensors(Xt[~ct], Jt[~ct]), rng)
+                self._hyper = self.fit_hyperparameters(*_tensors(Xt[~ct], Jt[~ct]), rng)
                 self._n_fit = len(Jt)  # the refit schedule counts every observation
             if ct.any():
                 Jt = Jt.copy()
@@ -387,7 +387,14 @@ class CandidateGenerator:
             self._feasibility_hyper = hyperparameters(sub)
         return self._conditioned(train_X, train_Y, self._feasibility_hyper)
 
-    def _fit_hyperparameters(self, train_X, train_Y, rng: np.random.Generator) -> None:
+    def fit_hyperparameters(self, train_X, train_Y, rng: np.random.Generator) -> dict:
+        """Fit the GP's hyperparameters to ``train_X`` ``(n, d)`` and ``train_Y`` ``(n, 1)``
+        (the GP models -J) and return them as a state dict, without keeping them.
+
+        The fast path fits at most ``fit_cap`` points (the best half of the cap and a random
+        rest, drawn from ``rng``) and starts from the last fit's values; the full path fits
+        every point from the defaults.
+        """
         s = self.settings
         n = train_X.shape[0]
         if s.fast and n > s.fit_cap:
@@ -403,8 +410,7 @@ class CandidateGenerator:
         size = sub.train_targets.shape[-1]
         with _torch_threads(1) if size < SMALL_N else contextlib.nullcontext():
             fit_model(sub, s.fit_maxiter)
-        self._hyper = hyperparameters(sub)
-        self._n_fit = n
+        return hyperparameters(sub)
 
     def _baseline(self, train_X, train_Y):
         cap = self.settings.baseline_cap

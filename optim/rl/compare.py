@@ -343,8 +343,10 @@ def plot_trajectories(
     return path
 
 
-def _best_ok_trial(trials: pd.DataFrame) -> pd.Series:
-    """The row of the best (lowest objective) trial that reached the goal."""
+def best_ok_trial(trials: pd.DataFrame) -> pd.Series:
+    """The row of the best (lowest objective) trial that reached the goal (status ``ok``) in
+    a store frame with the gain columns; ``ParameterError`` when a column or such a trial is
+    missing."""
     missing = {"status", "objective", "kp", "ki", "kd"} - set(trials.columns)
     if missing:
         raise ParameterError(f"the trial table lacks column(s) {', '.join(sorted(missing))}")
@@ -352,12 +354,6 @@ def _best_ok_trial(trials: pd.DataFrame) -> pd.Series:
     if ok.empty:
         raise ParameterError("the study has no finished (status ok) trial to take gains from")
     return ok.loc[ok["objective"].idxmin()]
-
-
-def best_pid_gains(trials: pd.DataFrame) -> dict[str, float]:
-    """Gains ``{"kp", "ki", "kd"}`` of the best (lowest objective) ok trial of a store frame."""
-    best = _best_ok_trial(trials)
-    return {name: float(best[name]) for name in ("kp", "ki", "kd")}
 
 
 def tuned_baseline(store_path: str | Path, study: str) -> PIDBaseline:
@@ -384,7 +380,7 @@ def tuned_baseline(store_path: str | Path, study: str) -> PIDBaseline:
     config = configs.get(stage) or {}
     if config.get("fidelities"):  # a multi-fidelity stage: its result is at the target
         frame = frame[np.isclose(frame["spacing"], config["spacing"])]
-    best = _best_ok_trial(frame)
+    best = best_ok_trial(frame)
     gains = {name: float(best[name]) for name in PID_PARAMS}
     where = f"stage {stage}, " if stage is not None else ""
     return PIDBaseline(

@@ -17,7 +17,7 @@ import pytest
 from optim.commands import rl_train
 from optim.rl.compare import (
     EpisodeRecord,
-    best_pid_gains,
+    best_ok_trial,
     episodes_frame,
     paired_differences,
     paired_markdown,
@@ -170,7 +170,7 @@ def test_trajectory_figure_is_a_png_with_one_panel_per_seed(records, tmp_path):
     assert height_three == pytest.approx(3 * height_one, rel=0.05)  # panels stack vertically
 
 
-def test_best_pid_gains_take_the_lowest_objective_ok_trial():
+def test_the_best_ok_trial_has_the_lowest_objective_among_finished_runs():
     trials = pd.DataFrame(
         {
             "status": ["ok", "ok", "diverged", "ok", "pending"],
@@ -180,11 +180,12 @@ def test_best_pid_gains_take_the_lowest_objective_ok_trial():
             "kd": [1.0, 0.5, 2.0, 1.5, 0.0],
         }
     )
-    assert best_pid_gains(trials) == {"kp": 3.0, "ki": 0.2, "kd": 0.5}
+    best = best_ok_trial(trials)
+    assert (best["kp"], best["ki"], best["kd"]) == (3.0, 0.2, 0.5)
     with pytest.raises(ParameterError, match="status ok"):
-        best_pid_gains(trials[trials["status"] != "ok"])
+        best_ok_trial(trials[trials["status"] != "ok"])
     with pytest.raises(ParameterError, match="kd"):
-        best_pid_gains(trials.drop(columns="kd"))
+        best_ok_trial(trials.drop(columns="kd"))
 
 
 def test_rl_train_then_rl_eval_on_a_tiny_configuration(tmp_path, capsys):

@@ -7,21 +7,21 @@ For every active soil particle i (sums over its neighbours j within 2h, BCE incl
   sum_j m alpha h c_s 2/(rho_i+rho_j) mu_ij grad_i W_ij with
   mu_ij = v_ij . r_ij / (r^2 + 0.01 h^2) (bilateral: always; unilateral: only if approaching)
   + gravity;
-* continuity (§4.1): drho_i/dt = sum_j m v_ij . grad_i W_ij;
-* velocity gradient (§4.4): L_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij, V_j = m/rho_j, and
-  from it the Jaumann stress rate (rheology.jaumann_rate);
-* free-surface indicator (§7): kernel sum V_i W(0) + sum_j V_j W_ij (paper-era) or
-  div r = -sum_j V_j r_ij . grad_i W_ij (HEAD);
-* shifting velocity (§6), soil neighbours only: XSPH eps sum_j m (v_j - v_i) W_ij / rho_ij
-  and/or PPST.
+* continuity (docs/terrain.md §4.1): drho_i/dt = sum_j m v_ij . grad_i W_ij;
+* velocity gradient (docs/terrain.md §4.4):
+  L_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij, V_j = m/rho_j, and from it the Jaumann stress
+  rate (rheology.jaumann_rate);
+* free-surface indicator (docs/terrain.md §7): kernel sum V_i W(0) + sum_j V_j W_ij (formula
+  set "paper_code") or div r = -sum_j V_j r_ij . grad_i W_ij ("chrono");
+* shifting velocity (docs/terrain.md §6), soil neighbours only:
+  XSPH eps sum_j m (v_j - v_i) W_ij / rho_ij and/or PPST.
 
 For a rigid-body BCE marker k the same momentum and viscosity sums over its soil neighbours
-give a_k, and F_k = m a_k is the force of the soil on the body (§8.4);
+give a_k, and F_k = m a_k is the force of the soil on the body (docs/terrain.md §8.4);
 :mod:`rover_terrain_env.terrain.sph.wrench` reduces them to a force and a torque per body in a
 fixed order. With a variable time step (compile-time ``variable_dt``) each soil particle also
-lowers the step candidate min_i min(h/(c + max_j |h mu_ij|), sqrt(h/|a_i|)) (§9.3; c the
-fastest elastic signal) into
-``dt_min``. These are Taichi functions:
+lowers the step candidate min_i min(h/(c + max_j |h mu_ij|), sqrt(h/|a_i|)) (docs/terrain.md
+§9.3; c the fastest elastic signal) into ``dt_min``. These are Taichi functions:
 :func:`rover_terrain_env.terrain.stepping.integrate.rk2_stage`
 evaluates them and advances each particle in the same pass.
 """
