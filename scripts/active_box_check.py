@@ -1,14 +1,15 @@
-"""Does J depend on the size of the active boxes? The pull test with the box doubled.
+"""Does J depend on the size of the active boxes? An episode with the box doubled.
 
 Each wheel's active box reaches two support radii beyond the wheel (docs/terrain.md §11); the
-scenario's box size (0.4 m for the pull test) is a least size. If the boxes are large enough,
-doubling that size must leave J unchanged. This runs the smallest and the largest wheel of
-the design box at both sizes, journaled (one JSON line per finished run, skipped on a rerun),
-and prints the relative change of J and of its terms.
+scenario's box size (0.4 m for the pull and sine scenarios) is a least size. If the boxes are
+large enough, doubling that size must leave J unchanged. This runs the smallest and the
+largest wheel of the design box at both sizes, journaled (one JSON line per finished run,
+skipped on a rerun), and prints the relative change of J. The default scenario is sine: in
+the pull test the largest wheel flips (docs/results.md §1) and has no J.
 
 Usage::
 
-    python scripts/active_box_check.py --out out/active_box [--spacing 0.02]
+    python scripts/active_box_check.py --out out/active_box [--spacing 0.02] [--scenario sine]
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ WHEELS = {
     "smallest": {"r_o": 0.05, "w_r": 0.7, "g_r": 0.0, "n_g": 2, "alpha_g": 90.0},
     "largest": {"r_o": 0.14, "w_r": 1.4, "g_r": 0.3, "n_g": 16, "alpha_g": 90.0},
 }
-BOX_SIZES = (0.4, 0.8)  # m: the pull scenario's size and twice it
+BOX_SIZES = (0.4, 0.8)  # m: the scenarios' size and twice it
 
 
 def _number(value: float | None) -> str:
@@ -35,6 +36,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out/active_box", help="output folder")
     parser.add_argument("--spacing", type=float, default=0.02, help="particle spacing [m]")
+    parser.add_argument("--scenario", default="sine", choices=("sine", "pull"))
     args = parser.parse_args()
     from rover_terrain_env import evaluate
 
@@ -44,6 +46,7 @@ def main() -> None:
     rows = (
         [json.loads(line) for line in journal.read_text().splitlines()] if journal.exists() else []
     )
+    rows = [row for row in rows if row["scenario"] == args.scenario]
     done = {(row["wheel_name"], row["box_m"]) for row in rows}
     for name, wheel in WHEELS.items():
         for box in BOX_SIZES:
@@ -51,12 +54,12 @@ def main() -> None:
                 continue
             result = evaluate(
                 wheel,
-                scenario="pull",
+                scenario=args.scenario,
                 spacing=args.spacing,
                 arch="cpu",
                 scenario_overrides={"active_domain_m": box},
             ).to_dict()
-            row = {"wheel_name": name, "box_m": box, **result}
+            row = {"scenario": args.scenario, "wheel_name": name, "box_m": box, **result}
             with journal.open("a") as handle:
                 handle.write(json.dumps(row) + "\n")
             rows.append(row)
