@@ -53,7 +53,8 @@ class Args:
     control: str = "steer"
     """env control mode: steer (action = steering command) or pid (residual on the PID steering)"""
     scenarios: str = "sine"
-    """training scenarios, comma-separated, given to the sub-envs in turn: sine, racetrack"""
+    """training scenarios, comma-separated, one per sub-env in turn (n_envs at least their
+    number): sine, racetrack"""
     wheel: str = ""
     """wheel design as r_o=..,w_r=..,g_r=..,n_g=..,alpha_g=.. (empty: the scenario's wheel)"""
     pid: str = ""
@@ -154,6 +155,13 @@ class Args:
         check_int_range("seed", self.seed, 0, TRAIN_SEED_LIMIT - 1)
         check_int_range("total_timesteps", self.total_timesteps, 1)
         check_int_range("n_envs", self.n_envs, 1, MAX_ENVS)
+        n_scenarios = len(self.scenario_list())
+        if self.n_envs < n_scenarios:
+            raise ParameterError(
+                f"n_envs={self.n_envs} is out of range for scenarios={self.scenarios!r}; allowed "
+                f"range [{n_scenarios}, {MAX_ENVS}]: sub-env i runs scenario i modulo "
+                f"{n_scenarios}, so each scenario needs a sub-env"
+            )
         check_range("learning_rate", self.learning_rate, 0.0, 1.0, lo_open=True)
         check_range("gamma", self.gamma, 0.0, 1.0)
         check_int_range("batch_size", self.batch_size, 1)
