@@ -473,13 +473,14 @@ def paired_markdown(table: pd.DataFrame) -> str:
 def budget_markdown(
     policies: Sequence[tuple[str, TrainedPolicy]], baselines: Sequence[PIDBaseline]
 ) -> str:
-    """Simulation budgets: each policy's training (env steps x control period) and each tuned
-    baseline's BO episodes, in simulated seconds."""
+    """Simulation budgets: each policy's training (the env steps it was trained for, a
+    checkpoint's own, x control period) and each tuned baseline's BO episodes, in simulated
+    seconds."""
     from optim.runs.tables import markdown_table
 
     rows = []
     for label, policy in policies:
-        steps = int(policy.args.total_timesteps)
+        steps = policy.timesteps
         rows.append(
             {
                 "controller": label,

@@ -351,6 +351,11 @@ class TrainedPolicy:
         """The env control mode the policy acts in (``steer`` or ``pid``)."""
         return self.args.control
 
+    @property
+    def timesteps(self) -> int:
+        """Env steps the policy was trained for (a checkpoint's, not its run's total)."""
+        return int(self.model.num_timesteps)
+
     def act(self, observation: np.ndarray) -> np.ndarray:
         """Deterministic action ``(1,)`` float32 in [-1, 1] for one observation ``(17,)``."""
         return deterministic_action(self.model, self.normalizer, observation)

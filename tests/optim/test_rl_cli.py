@@ -202,6 +202,8 @@ def test_rl_train_then_rl_eval_on_a_tiny_configuration(tmp_path, capsys):
         "--max-episode-time",
         "0.3",
         "--total-timesteps",
+        "64",
+        "--checkpoint-every",
         "32",
         "--n-steps",
         "32",
@@ -244,10 +246,13 @@ def test_rl_train_then_rl_eval_on_a_tiny_configuration(tmp_path, capsys):
     episodes = pd.read_csv(tuned / "episodes.csv")
     assert list(episodes["controller"]) == ["rl", "rl @ 32 steps", "pid", "pid tuned"]
     assert "| rl - pid tuned |" in table and "BO: 2 episodes" in table
+    assert "| rl | RL: 64 env steps |" in table
+    assert "| rl @ 32 steps | RL: 32 env steps |" in table  # the checkpoint's own budget
 
 
 def _gains_store(path):
-    """A store with one looped gains stage of two scored trials (3 s simulated each)."""
+    """A store with one looped gains stage of two scored trials (0.2 s simulated each, less
+    than the tiny policy's 64 training steps of 0.01 s)."""
     from optim.bo.space import PID_PARAMS, DesignSpace
     from optim.runs.store import TrialStore
 
@@ -266,7 +271,7 @@ def _gains_store(path):
                 spacing=0.08,
                 seed=0,
             )
-            store.finish_trial(trial, status="ok", objective=5.0 - index, metrics={"time_s": 3.0})
+            store.finish_trial(trial, status="ok", objective=5.0 - index, metrics={"time_s": 0.2})
     return path
 
 
