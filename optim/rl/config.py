@@ -155,13 +155,6 @@ class Args:
         check_int_range("seed", self.seed, 0, TRAIN_SEED_LIMIT - 1)
         check_int_range("total_timesteps", self.total_timesteps, 1)
         check_int_range("n_envs", self.n_envs, 1, MAX_ENVS)
-        n_scenarios = len(self.scenario_list())
-        if self.n_envs < n_scenarios:
-            raise ParameterError(
-                f"n_envs={self.n_envs} is out of range for scenarios={self.scenarios!r}; allowed "
-                f"range [{n_scenarios}, {MAX_ENVS}]: sub-env i runs scenario i modulo "
-                f"{n_scenarios}, so each scenario needs a sub-env"
-            )
         check_range("learning_rate", self.learning_rate, 0.0, 1.0, lo_open=True)
         check_range("gamma", self.gamma, 0.0, 1.0)
         check_int_range("batch_size", self.batch_size, 1)
@@ -199,6 +192,18 @@ class Args:
                 f"scenarios={self.scenarios!r} is empty; allowed: {', '.join(RL_SCENARIOS)}"
             )
         return names
+
+    def sub_env_scenarios(self) -> list[str]:
+        """The scenario of each training sub-env: sub-env i runs scenario i modulo their
+        number, so every scenario needs a sub-env (``ParameterError`` otherwise). Checked when
+        training starts, not when a saved run's arguments load."""
+        names = self.scenario_list()
+        if self.n_envs < len(names):
+            raise ParameterError(
+                f"n_envs={self.n_envs} is out of range for scenarios={self.scenarios!r}; allowed "
+                f"range [{len(names)}, {MAX_ENVS}]: each scenario needs a sub-env"
+            )
+        return [names[rank % len(names)] for rank in range(self.n_envs)]
 
     def design_options(self) -> dict[str, dict[str, float]]:
         """The env reset options of the episode design, ``{"wheel": {...}, "pid": {...}}``.

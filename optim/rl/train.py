@@ -160,8 +160,7 @@ def build_vec_env(args: Args, seed: int):
         VecNormalize,
     )
 
-    scenarios = args.scenario_list()
-    env_fns = [_make_env_fn(args, scenarios[rank % len(scenarios)]) for rank in range(args.n_envs)]
+    env_fns = [_make_env_fn(args, scenario) for scenario in args.sub_env_scenarios()]
     if args.n_envs == 1:
         venv = DummyVecEnv(env_fns)
     else:
@@ -213,6 +212,7 @@ def train(args: Args, callbacks: Sequence[Any] = ()) -> TrainResult:
     if "wheel" in design:
         as_study_wheel(design["wheel"])
     PIDGains.from_dict(design.get("pid", {}))
+    args.sub_env_scenarios()  # every scenario has a sub-env
     run_dir.mkdir(parents=True, exist_ok=checkpoint is not None)
     saved_args = replace(args, resume=None).to_json_dict()
     (run_dir / ARGS_FILE).write_text(

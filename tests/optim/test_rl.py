@@ -49,7 +49,6 @@ def test_defaults_are_valid_and_train_steer_mode_with_ppo():
         ({"max_episode_time": -1.0}, "max_episode_time"),
         ({"randomize_friction": (0.8, 0.4)}, "randomize_friction[1]"),
         ({"n_envs": 0}, "n_envs"),
-        ({"scenarios": "sine,racetrack", "n_envs": 1}, "n_envs"),
         ({"gamma": 1.5}, "gamma"),
         ({"net_arch": ()}, "net_arch"),
         ({"net_arch": (64, 0)}, "net_arch"),

@@ -85,6 +85,7 @@ def test_options_parse_into_typed_args():
         (["rl-train", "--wheel", "r_o=0.2"], "wheel.r_o=0.2 is out of range; allowed range [0.05"),
         (["rl-train", "--sine-amplitude", "0.1", "5"], "amplitude"),
         (["rl-train", "--resume", "no_such_run"], "no_such_run"),
+        (["rl-train", "--scenarios", "sine,racetrack"], "n_envs=1 is out of range"),
         (
             ["rl-eval", "missing.zip", "--wheel", "r_o=0.1,w_r=1,g_r=0.1,n_g=40,alpha_g=90"],
             "wheel.n_g",
