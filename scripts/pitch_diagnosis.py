@@ -27,8 +27,12 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from rover_terrain_env.episode import RoverEpisode
 
 #: wheels to diagnose: the largest corner of the study box (flips in the pull test at 3 and
 #: 2 cm) and the box centre (does not)
@@ -53,7 +57,7 @@ COLUMNS = (
 )
 
 
-def moments(episode) -> dict[str, float]:
+def moments(episode: RoverEpisode) -> dict[str, float]:
     """The record of one instant (see the module docstring) of a running pull episode."""
     rover, coupler = episode.rover, episode.coupler
     data = rover.data
@@ -61,7 +65,7 @@ def moments(episode) -> dict[str, float]:
     positions = rover.wheel_states()[0]
     forces, torques = coupler.last_forces, coupler.last_torques
     arms = positions - centre
-    normal = float(np.sum(arms[:, 0] * forces[:, 2]) * -1.0)  # (r x F)_y = r_z F_x - r_x F_z
+    normal = -float(np.sum(arms[:, 0] * forces[:, 2]))  # (r x F)_y = r_z F_x - r_x F_z
     traction = float(np.sum(arms[:, 2] * forces[:, 0]))
     drawbar = 0.0
     if episode.scenario.drawbar is not None:
@@ -69,10 +73,11 @@ def moments(episode) -> dict[str, float]:
         force = episode.scenario.drawbar.force(episode.time, point)
         drawbar = float(np.cross(point - centre, force)[1])
     radius = rover.wheel.r_o
+    chassis = rover.chassis_state()
     return {
         "t": episode.time,
-        "pitch": rover.chassis_state().pitch,
-        "speed": rover.chassis_state().forward_speed,
+        "pitch": chassis.pitch,
+        "speed": chassis.forward_speed,
         "motor_torque": rover.motor_torque(),
         "load_front": float(forces[:2, 2].sum()),
         "load_rear": float(forces[2:, 2].sum()),
