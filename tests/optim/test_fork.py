@@ -1,0 +1,86 @@
+"""A Sobol-only campaign forked from a BO campaign's start equals one run from scratch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from optim.bo.loop import BOSettings
+from optim.bo.objectives import AnalyticObjective
+from optim.bo.space import PAPER_FIXED_GAINS
+from optim.runs.executors import open_pool
+from optim.runs.store import TrialStore
+from optim.studies.fork import fork_sobol_campaign
+from optim.studies.stages import run_study
+from rover_terrain_env.validation import ParameterError
+
+CHEAP = BOSettings(num_restarts=2, raw_samples=32, mc_samples=32, maxiter=20)
+OPTIMUM = {"r_o": 0.09, "w_r": 1.0, "g_r": 0.2, "n_g": 9, "alpha_g": 100.0}
+
+
+def _campaign(path, budget: int, n_sobol: int, resume: bool = False):
+    objective = AnalyticObjective(OPTIMUM)
+    with TrialStore(path) as store, open_pool("inline", 1) as pool:
+        run_study(
+            "pull",
+            store,
+            pool,
+            objectives=lambda s, w: objective,
+            budgets=[budget],
+            sobols=[n_sobol],
+            settings=CHEAP,
+            progress=False,
+            resume=resume,
+        )
+        return store.frame("pull", 1).sort_values("trial_index").reset_index(drop=True)
+
+
+def test_the_forked_sobol_campaign_equals_a_fresh_one(tmp_path):
+    """BO campaign: centre + 5 Sobol + 3 BO trials. Its fork keeps the first 6 (kinds centre
+    and Sobol, ids, objectives and costs unchanged), and resumed to 10 Sobol-only trials it
+    holds the same designs and objectives as a Sobol-only campaign of 10 run from scratch:
+    the BO trials are not carried over, and the Sobol sequence continues at the right point."""
+    bo = _campaign(tmp_path / "bo.db", budget=9, n_sobol=6)
+    assert list(bo["kind"]) == ["center"] + ["sobol"] * 5 + ["bo"] * 3
+    copied = fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "fork.db", "pull", 1, 10)
+    assert copied == 6
+    with TrialStore(tmp_path / "fork.db") as store:
+        start = store.frame().sort_values("trial_index").reset_index(drop=True)
+        config = store.stage_config("pull", 1)
+    assert (config["n_sobol"], config["budget"]) == (10, 10)
+    columns = ["trial_id", "kind", "objective", "sim_wall_s", "r_o", "alpha_g"]
+    assert start[columns].equals(bo[columns].iloc[:6])
+    forked = _campaign(tmp_path / "fork.db", budget=10, n_sobol=10, resume=True)
+    fresh = _campaign(tmp_path / "fresh.db", budget=10, n_sobol=10)
+    assert list(forked["kind"]) == ["center"] + ["sobol"] * 9
+    for column in ("r_o", "w_r", "g_r", "n_g", "alpha_g", "objective"):
+        np.testing.assert_allclose(forked[column], fresh[column], rtol=1e-12)
+    assert (forked["kp"] == PAPER_FIXED_GAINS["kp"]).all()
+
+
+def test_fork_refuses_what_it_cannot_continue(tmp_path):
+    _campaign(tmp_path / "bo.db", budget=7, n_sobol=6)
+    with pytest.raises(ParameterError, match="allowed: >= 6"):
+        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "a.db", "pull", 1, 5)
+    with pytest.raises(ParameterError, match="stage 2"):
+        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "a.db", "pull", 2, 10)
+    (tmp_path / "exists.db").write_bytes(b"")
+    with pytest.raises(ParameterError, match="exists"):
+        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "exists.db", "pull", 1, 10)
+    with TrialStore(tmp_path / "unfinished.db") as store:
+        store.save_stage("pull", 1, {"n_sobol": 3, "fidelities": None})
+        store.start_trial(
+            study="pull",
+            stage=1,
+            trial_index=0,
+            kind="center",
+            params={**OPTIMUM, **PAPER_FIXED_GAINS},
+            spacing=0.02,
+            seed=0,
+        )
+        store.save_stage("mf", 1, {"n_sobol": 3, "fidelities": [0.03, 0.02]})
+    with pytest.raises(ParameterError, match="not all finished"):
+        fork_sobol_campaign(tmp_path / "unfinished.db", tmp_path / "b.db", "pull", 1, 10)
+    with pytest.raises(ParameterError, match="multi-fidelity"):
+        fork_sobol_campaign(tmp_path / "unfinished.db", tmp_path / "b.db", "mf", 1, 10)
+    assert not (tmp_path / "a.db").exists() and not (tmp_path / "b.db").exists()
