@@ -165,7 +165,9 @@ def main(argv: list[str] | None = None) -> int:
     """Run the comparisons; one JSON line per record."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--functions", default="hartmann6,ackley8")
-    parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 3000])
+    parser.add_argument(
+        "--sizes", type=int, nargs="*", default=[1000, 2000, 3000], help="none: regret runs only"
+    )
     parser.add_argument("--seeds", type=int, default=1)
     parser.add_argument("--regret-iterations", type=int, default=0)
     parser.add_argument("--regret-start", type=int, default=1500)
