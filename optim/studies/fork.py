@@ -2,11 +2,12 @@
 
 A single-fidelity stage begins with its centre trial and ``n_sobol`` scrambled Sobol points,
 all fixed by the seed, and early stopping compares each of them with the incumbent of the
-trials before it. A Sobol-only stage of the same study, space, spacing and seed therefore
-runs exactly the same trials first, so that comparing the two campaigns (docs/results.md
-§2.1) need not pay for them twice: :func:`fork_sobol_campaign` copies them, with their
-measured costs, into a new store whose stage is configured as Sobol only, and
-``rover-crm optimize ... --sobol N --budget N --resume`` continues it.
+trials before it. A Sobol-only stage of the same study, space, spacing, seed and
+early-stopping margin (all of which ``--resume`` checks) therefore runs the same trials
+first, so that comparing the two campaigns (docs/results.md §2.1) need not pay for them
+twice: :func:`fork_sobol_campaign` copies them, with their measured costs, into a new store
+whose stage is configured as Sobol only, and ``rover-crm optimize ... --sobol N --budget N
+--resume`` continues it.
 """
 
 from __future__ import annotations

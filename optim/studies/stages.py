@@ -223,9 +223,10 @@ def run_stage(
         "failure_rule": settings.failure_rule,
         "reuse": [int(r) for r in reuse],
         "fidelities": None if fidelities is None else fidelities.to_list(),
+        "prune_margin": prune_margin,
     }
     _check_stage_config(store, study, stage, config, resume)
-    extra = {"budget": spec.budget, "bo": asdict(settings), "prune_margin": prune_margin}
+    extra = {"budget": spec.budget, "bo": asdict(settings)}
     store.save_stage(study, stage, {**config, **extra})
     frame = store.frame(study, stage)
     if fidelities is None:
@@ -624,8 +625,8 @@ class _Observations:
 
 
 #: stage-configuration keys added after the first release, with the value a stage saved
-#: before them had (so that such a stage can still be resumed)
-_ADDED_DEFAULTS: dict[str, object] = {"reuse": [], "fidelities": None}
+#: before them had (so that such a stage can still be resumed; early stopping came later)
+_ADDED_DEFAULTS: dict[str, object] = {"reuse": [], "fidelities": None, "prune_margin": None}
 
 
 def _check_stage_config(store: TrialStore, study: str, stage: int, config: dict, resume: bool):

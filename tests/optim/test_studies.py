@@ -306,15 +306,21 @@ def test_iterated_stages_reuse_the_trials_of_their_kind(tmp_path, monkeypatch):
     )
 
 
-def test_a_stage_saved_before_reuse_and_fidelities_existed_resumes(tmp_path):
+def test_a_stage_saved_before_reuse_fidelities_and_pruning_existed_resumes(tmp_path):
+    """Such a stage ran without early stopping, so it resumes without it, and only so."""
     objective = AnalyticObjective(WHEEL_OPTIMUM)
     kwargs = dict(objectives=lambda s, w: objective, budgets=[3], sobols=[3], progress=False)
     with TrialStore(tmp_path / "old.db") as store, open_pool("inline", 1) as pool:
-        run_study("pull", store, pool, **kwargs)
+        run_study("pull", store, pool, prune_margin=None, **kwargs)
         config = store.stage_config("pull", 1)
-        old = {k: v for k, v in config.items() if k not in ("reuse", "fidelities")}
+        added = ("reuse", "fidelities", "prune_margin")
+        old = {k: v for k, v in config.items() if k not in added}
         store._db.execute("UPDATE stages SET config = ? WHERE study = 'pull'", (json.dumps(old),))
-        (again,) = run_study("pull", store, pool, resume=True, **{**kwargs, "budgets": [4]})
+        with pytest.raises(ParameterError, match="prune_margin"):
+            run_study("pull", store, pool, resume=True, **kwargs)
+        (again,) = run_study(
+            "pull", store, pool, resume=True, prune_margin=None, **{**kwargs, "budgets": [4]}
+        )
     assert again.n_trials == 4
 
 
@@ -336,6 +342,8 @@ def test_a_study_already_in_the_store_needs_resume(tmp_path):
             run_study("pull", store, pool, **kwargs)
         with pytest.raises(ParameterError, match="seed"):
             run_study("pull", store, pool, resume=True, seed=5, **kwargs)
+        with pytest.raises(ParameterError, match="prune_margin"):
+            run_study("pull", store, pool, resume=True, prune_margin=None, **kwargs)
         (again,) = run_study("pull", store, pool, resume=True, **kwargs)
     assert again.n_trials == 3
 
