@@ -168,14 +168,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--sizes", type=int, nargs="*", default=[1000, 2000, 3000], help="none: regret runs only"
     )
-    parser.add_argument("--seeds", type=int, default=1)
+    parser.add_argument("--seeds", type=int, default=1, help="how many seeds")
+    parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--regret-iterations", type=int, default=0)
     parser.add_argument("--regret-start", type=int, default=1500)
     parser.add_argument("--json", default=None, help="append the records to this file")
     args = parser.parse_args(argv)
     reference = Reference()
     for name in args.functions.split(","):
-        for seed in range(args.seeds):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             for n in args.sizes:
                 emit(reference.measure(TIMINGS, compare_fits, name, n, seed), args.json)
             if args.regret_iterations:
