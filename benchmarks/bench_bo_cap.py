@@ -169,11 +169,15 @@ def main(argv: list[str] | None = None) -> int:
         "--sizes", type=int, nargs="*", default=[1000, 2000, 3000], help="none: regret runs only"
     )
     parser.add_argument("--seeds", type=int, default=1, help="how many seeds")
-    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds run from this one")
     parser.add_argument("--regret-iterations", type=int, default=0)
     parser.add_argument("--regret-start", type=int, default=1500)
     parser.add_argument("--json", default=None, help="append the records to this file")
     args = parser.parse_args(argv)
+    if args.seeds < 1:
+        parser.error(f"--seeds {args.seeds}; allowed: >= 1")
+    if not args.sizes and args.regret_iterations < 1:
+        parser.error("nothing to run: give --sizes, or --regret-iterations >= 1")
     reference = Reference()
     for name in args.functions.split(","):
         for seed in range(args.first_seed, args.first_seed + args.seeds):

@@ -26,8 +26,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "store", nargs="+", help="SQLite trial stores written by rover-crm optimize"
     )
-    parser.add_argument("--out", default=None, help="output folder (default: <store>_report)")
-    parser.add_argument("--top", default="5", help="best designs listed per stage (default 5)")
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: <store>_report for one store, campaigns_report for several)",
+    )
+    parser.add_argument(
+        "--top", default="5", help="best designs listed per stage and spacing (default 5)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

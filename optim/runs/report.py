@@ -39,9 +39,9 @@ def trial_times(frame):
     done = frame[frame["status"] != "pending"].copy()
     started = pd.to_datetime(done["started_at"], utc=True)
     finished = pd.to_datetime(done["finished_at"], utc=True)
-    done["overhead_s"] = done["fit_s"].fillna(0.0) + done["acq_s"].fillna(0.0)
-    done["trial_s"] = (finished - started).dt.total_seconds() + done["overhead_s"]
     journal_s = (finished - started).dt.total_seconds()
+    done["overhead_s"] = done["fit_s"].fillna(0.0) + done["acq_s"].fillna(0.0)
+    done["trial_s"] = journal_s + done["overhead_s"]
     simulation = done["sim_wall_s"].fillna(journal_s)
     done["cost_s"] = simulation + done["overhead_s"]
     stage_median = done.groupby(["study", "stage"])["reference_s"].transform("median")
@@ -54,7 +54,7 @@ def campaign_curve(frame):
     """Best J so far against the cost spent, for a one-stage campaign (rows of
     :meth:`TrialStore.frame`, one study and stage).
 
-    One row per finished trial in journal order: ``study``, ``trial_index``, ``spacing``,
+    One row per finished trial in journal order: ``study``, ``stage``, ``trial_index``, ``spacing``,
     ``status``, cumulative ``hours`` (``cost_s``) and ``hours_ref`` (``cost_ref_s``; NaN when
     the stage has no reference measurement), and ``best``, the lowest J so far among the
     scored trials at the campaign's finest spacing (its target fidelity; NaN before the
@@ -62,7 +62,7 @@ def campaign_curve(frame):
     done = trial_times(frame).sort_values("trial_id")
     target = done["spacing"].min()
     at_target = np.isclose(done["spacing"], target) & done["status"].isin(SCORED_STATUSES)
-    curve = done[["study", "trial_index", "spacing", "status"]].copy()
+    curve = done[["study", "stage", "trial_index", "spacing", "status"]].copy()
     curve["hours"] = done["cost_s"].cumsum() / 3600.0
     curve["hours_ref"] = done["cost_ref_s"].cumsum(skipna=False) / 3600.0
     curve["best"] = done["objective"].where(at_target).cummin().ffill()
@@ -106,9 +106,14 @@ def campaign_table(curves):
 
 
 def _same_problem(curve, other) -> bool:
-    """Whether two campaign curves optimize the same study at the same target spacing."""
-    same_study = set(curve["study"]) == set(other["study"])
-    return same_study and bool(np.isclose(curve["spacing"].min(), other["spacing"].min()))
+    """Whether two campaign curves optimize the same stage of the same study (scenario,
+    weights, free parameters) at the same target spacing. Stages after the first also fix
+    the other half of the design at their own campaign's earlier results, so their J compare
+    only approximately."""
+    same_stage = set(zip(curve["study"], curve["stage"], strict=True)) == set(
+        zip(other["study"], other["stage"], strict=True)
+    )
+    return same_stage and bool(np.isclose(curve["spacing"].min(), other["spacing"].min()))
 
 
 def plot_campaigns(curves, path: str | Path) -> None:
@@ -167,7 +172,7 @@ def best_designs(frame, top: int = 5):
     cols += ["time_s", "rms_error_m", "mean_power_w", "spacing", "seed", "version"]
     parts = [
         group.nsmallest(top, "objective")[cols]
-        for _, group in ok.sort_values("spacing").groupby(["study", "stage", "spacing"], sort=False)
+        for _, group in ok.groupby(["study", "stage", "spacing"])
     ]
     if not parts:
         return pd.DataFrame(columns=cols)

@@ -52,11 +52,15 @@ class FrictionAngles:
             deviator along it vanishes at failure: sin phi = mu [deg].
         triaxial_extension: axisymmetric, the axial stress the smallest compression:
             sin phi = 3 sqrt(3) mu / (6 - sqrt(3) mu) [deg] (90 where that exceeds 1).
+        steady_shear: the angle mobilised on the sliding plane of steady plane-strain shear,
+            where the normal stresses are equal: tau / sigma_n = mu, tan phi = mu [deg]; the
+            angle at which a heap of the soil stands.
     """
 
     triaxial_compression: float
     plane_strain: float
     triaxial_extension: float
+    steady_shear: float
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -153,6 +157,7 @@ class Soil:
             triaxial_extension=degrees_of(3.0 * root3_mu / (6.0 - root3_mu))
             if root3_mu < 6.0
             else 90.0,
+            steady_shear=math.degrees(math.atan(mu)),
         )
 
     def wave_speed(self, bulk_rate: str) -> float:

@@ -42,7 +42,7 @@ def test_the_forked_sobol_campaign_equals_a_fresh_one(tmp_path):
     the BO trials are not carried over, and the Sobol sequence continues at the right point."""
     bo = _campaign(tmp_path / "bo.db", budget=9, n_sobol=6)
     assert list(bo["kind"]) == ["center"] + ["sobol"] * 5 + ["bo"] * 3
-    copied = fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "fork.db", "pull", 1, 10)
+    copied = fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "fork.db", "pull", 10)
     assert copied == 6
     with TrialStore(tmp_path / "fork.db") as store:
         start = store.frame().sort_values("trial_index").reset_index(drop=True)
@@ -60,13 +60,16 @@ def test_the_forked_sobol_campaign_equals_a_fresh_one(tmp_path):
 
 def test_fork_refuses_what_it_cannot_continue(tmp_path):
     _campaign(tmp_path / "bo.db", budget=7, n_sobol=6)
-    with pytest.raises(ParameterError, match="allowed: >= 6"):
-        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "a.db", "pull", 1, 5)
-    with pytest.raises(ParameterError, match="stage 2"):
-        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "a.db", "pull", 2, 10)
+    with pytest.raises(ParameterError, match="--sobol 5; allowed: >= 6"):
+        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "a.db", "pull", 5)
+    with pytest.raises(ParameterError, match="no study 'joint' stage 1"):
+        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "a.db", "joint", 10)
     (tmp_path / "exists.db").write_bytes(b"")
     with pytest.raises(ParameterError, match="exists"):
-        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "exists.db", "pull", 1, 10)
+        fork_sobol_campaign(tmp_path / "bo.db", tmp_path / "exists.db", "pull", 10)
+    (tmp_path / "text.db").write_text("not a database\n" * 100)
+    with pytest.raises(ParameterError, match="not a trial store"):
+        fork_sobol_campaign(tmp_path / "text.db", tmp_path / "a.db", "pull", 10)
     with TrialStore(tmp_path / "unfinished.db") as store:
         store.save_stage("pull", 1, {"n_sobol": 3, "fidelities": None})
         store.start_trial(
@@ -80,7 +83,7 @@ def test_fork_refuses_what_it_cannot_continue(tmp_path):
         )
         store.save_stage("mf", 1, {"n_sobol": 3, "fidelities": [0.03, 0.02]})
     with pytest.raises(ParameterError, match="not all finished"):
-        fork_sobol_campaign(tmp_path / "unfinished.db", tmp_path / "b.db", "pull", 1, 10)
+        fork_sobol_campaign(tmp_path / "unfinished.db", tmp_path / "b.db", "pull", 10)
     with pytest.raises(ParameterError, match="multi-fidelity"):
-        fork_sobol_campaign(tmp_path / "unfinished.db", tmp_path / "b.db", "mf", 1, 10)
+        fork_sobol_campaign(tmp_path / "unfinished.db", tmp_path / "b.db", "mf", 10)
     assert not (tmp_path / "a.db").exists() and not (tmp_path / "b.db").exists()

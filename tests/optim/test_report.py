@@ -106,15 +106,15 @@ def test_write_report_and_cli(tmp_path, capsys):
     assert (tmp_path / "cli" / "time_split.csv").exists()
 
 
-def _campaign_store(path, trials, reference_s, study="pull"):
+def _campaign_store(path, trials, reference_s, study="pull", stage=1):
     """One stage of ``study``; ``trials``: (spacing, status, J, sim seconds) per trial, and
     optionally the trial's own reference_s as a fifth field (else ``reference_s``)."""
     with TrialStore(path) as store:
-        store.save_stage(study, 1, {"scenario": "pull", "space": {"free": ["r_o"]}})
+        store.save_stage(study, stage, {"scenario": "pull", "space": {"free": ["r_o"]}})
         for index, (spacing, status, objective, sim_s, *own) in enumerate(trials):
             tid = store.start_trial(
                 study=study,
-                stage=1,
+                stage=stage,
                 trial_index=index,
                 kind="sobol",
                 params=DESIGN,
@@ -188,18 +188,26 @@ def test_a_trial_without_a_measurement_takes_its_stage_median(tmp_path):
     assert curve["best"].tolist()[-1] == 3.0
 
 
-def test_campaigns_of_other_studies_are_not_compared(tmp_path):
-    pull = campaign_curve(
-        _campaign_store(tmp_path / "p.db", [(0.02, "ok", 3.0, 36.0)], REFERENCE_MACHINE_S)
-    )
-    joint = campaign_curve(
-        _campaign_store(
-            tmp_path / "j.db", [(0.02, "ok", 1.0, 36.0)], REFERENCE_MACHINE_S, study="joint"
-        )
-    )
-    table = campaign_table({"pull": pull, "joint": joint}).set_index("campaign")
-    assert np.isnan(table.loc["pull", "hours_ref_to_joint"])
+def test_campaigns_of_other_studies_or_stages_are_not_compared(tmp_path):
+    """A pull stage is compared with itself only: not with a joint study, nor with the gains
+    stage of a looped study, whose J weigh other terms."""
+
+    def curve(name, **where):
+        trials = [(0.02, "ok", 1.0, 36.0)]
+        store = _campaign_store(tmp_path / f"{name}.db", trials, REFERENCE_MACHINE_S, **where)
+        return campaign_curve(store)
+
+    curves = {
+        "pull": curve("p"),
+        "joint": curve("j", study="joint"),
+        "gains": curve("g", study="looped", stage=2),
+        "wheel": curve("w", study="looped", stage=1),
+    }
+    table = campaign_table(curves).set_index("campaign")
     assert table.loc["pull", "hours_ref_to_pull"] == pytest.approx(0.01)
+    assert np.isnan(table.loc["pull", "hours_ref_to_joint"])
+    assert np.isnan(table.loc["wheel", "hours_ref_to_gains"])
+    assert table.loc["wheel", "hours_ref_to_wheel"] == pytest.approx(0.01)
 
 
 def test_report_cli_compares_several_stores(tmp_path, capsys):

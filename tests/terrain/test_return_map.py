@@ -24,7 +24,7 @@ from rover_terrain_env.terrain.soil import Soil
 from rover_terrain_env.terrain.sph.rheology import jaumann_rate, return_map
 
 START_PRESSURE = 1000.0  # [Pa]
-#: the start (xx, yy, zz, xy, xz, yz) [Pa]: mean pressure START_PRESSURE, lateral stresses 0.8
+#: the start (xx, yy, zz, xy, xz, yz) [Pa]: mean pressure START_PRESSURE, lateral stresses 5/6
 #: of the vertical as in a settled bed, so that the return map has to bring the out-of-plane
 #: stress of the plane-strain path to p
 START = np.array([-0.9375, -0.9375, -1.125, 0.0, 0.0, 0.0]) * START_PRESSURE
@@ -85,7 +85,7 @@ def test_each_stress_path_fails_at_the_angle_its_state_matches(path, mu):
     assert pressure == pytest.approx(START_PRESSURE, rel=1e-4)  # isochoric: p unchanged
     # on the cone: sqrt(J2) = mu p (float32 stress, radial return)
     assert math.sqrt(0.5 * np.sum(deviator**2)) == pytest.approx(mu * pressure, rel=1e-4)
-    expected = getattr(soil.friction_angles(), path)
+    expected = getattr(soil.friction_angles(), path)  # the state's own angle
     assert _mobilised_angle(sigma) == pytest.approx(expected, abs=0.05)
     if path == "plane_strain":
         # steady shear keeps the volume: equal normal stresses (up to the tau^2 / G difference
@@ -94,7 +94,8 @@ def test_each_stress_path_fails_at_the_angle_its_state_matches(path, mu):
         normal = np.diag(sigma)
         spin_difference = (mu * pressure) ** 2 / soil.shear_modulus
         assert np.ptp(normal) < 4.0 * spin_difference
-        assert abs(sigma[0, 1] / sigma[1, 1]) == pytest.approx(mu, rel=2e-3)
+        sliding = math.radians(soil.friction_angles().steady_shear)
+        assert abs(sigma[0, 1] / sigma[1, 1]) == pytest.approx(math.tan(sliding), rel=2e-3)
 
 
 def test_one_mu_stands_for_three_angles():

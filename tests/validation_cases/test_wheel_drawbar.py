@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rover_terrain_env.validation import ParameterError
 from validation.cases import wheel_drawbar, wheel_tests
 from validation.journal import read_journal
 from validation.registry import CASES
@@ -61,7 +62,7 @@ def test_rig_drives_at_the_travel_speed_with_the_measured_load() -> None:
         long = wheel_drawbar.rig_overrides(point, drive_scale=3.0)
         assert long["duration_s"] - spin_up == pytest.approx(3.0 * wheel_drawbar.DRIVE_S)
         assert long["duration_s"] - long["steady_start_s"] == pytest.approx(wheel_drawbar.STEADY_S)
-    with pytest.raises(ValueError, match="drive_scale"):
+    with pytest.raises(ParameterError, match="drive_scale"):
         wheel_drawbar.rig_overrides(point, drive_scale=wheel_drawbar.MAX_DRIVE_SCALE + 1.0)
 
 

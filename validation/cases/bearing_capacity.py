@@ -131,9 +131,7 @@ def run(spacing: float, out_dir: Path, progress: bool = False) -> CaseResult:
         "plate_width_m": width,
         "speed_m_s": SPEED,
         "theory_pa": theory,
-        "theory_plane_strain_collapse_pa": theory_at(
-            math.degrees(math.atan(soil.mu_s)), soil, width, depth
-        ),
+        "theory_plane_strain_collapse_pa": theory_at(angles.steady_shear, soil, width, depth),
         "s_m": pushed["s"][::every].round(5).tolist(),
         "q_pa": pushed["q"][::every].round(1).tolist(),
     }

@@ -21,6 +21,7 @@ import numpy as np
 
 from rover_terrain_env.scenarios.single_wheel import SingleWheelParams
 from rover_terrain_env.terrain import SPHSettings
+from rover_terrain_env.validation import ParameterError
 from validation.cases.pressing import press_down
 from validation.cases.wheel_tests import (
     BAND_SD,
@@ -88,7 +89,7 @@ def rig_overrides(
     and DP is averaged over its last 6 cm (STEADY_S at TRAVEL_SPEED); the bin holds drives up
     to ``MAX_DRIVE_SCALE``."""
     if not 0.0 < drive_scale <= MAX_DRIVE_SCALE:
-        raise ValueError(f"drive_scale={drive_scale!r}; allowed: (0, {MAX_DRIVE_SCALE:g}]")
+        raise ParameterError(f"drive_scale={drive_scale!r}; allowed: (0, {MAX_DRIVE_SCALE:g}]")
     rig = SingleWheelParams()
     spin_up = rig.settle_s + rig.ramp_s  # the rig's rest and ramp [s]
     stretch = TRAVEL_SPEED / travel_speed
