@@ -8,7 +8,8 @@ evaluation, one retry policy for infrastructure failures, and a per-trial wall-t
   each worker is a fresh interpreter with its own Taichi runtime, kept warm across its
   trials). One executor per worker isolates them: a worker that crashes or is killed for
   exceeding the wall limit breaks only its own executor, which is rebuilt, and only its own
-  trial is retried; the others run on.
+  trial is retried; the others run on. A worker ends itself when the campaign process that
+  started it dies, so that killing a campaign does not leave its episodes running.
 * ``dask``: ``Client(ADDRESS).get_executor()`` for a running scheduler, or a ``LocalCluster``
   of ``workers`` single-threaded worker processes started with the scheduler's
   ``allowed-failures`` at 0, so that a lost worker surfaces at once (``KilledWorker``) and only
@@ -30,6 +31,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import math
 import os
+import threading
 import time
 import traceback
 from collections.abc import Callable, Mapping, Sequence
@@ -359,9 +361,22 @@ def visible_gpus() -> list[str]:
     return [str(i) for i, line in enumerate(lines) if line.startswith("GPU ")]
 
 
-def _pin_gpu(device: str) -> None:
-    """Worker initializer: this process sees one GPU (before Taichi starts CUDA)."""
-    os.environ["CUDA_VISIBLE_DEVICES"] = device
+#: how often a process worker checks that the campaign process that started it is alive [s]
+PARENT_CHECK_S = 1.0
+
+
+def _start_worker(parent: int, device: str | None) -> None:
+    """Process-worker initializer: exit as soon as ``parent`` (the campaign's process id) is
+    gone, and see only GPU ``device`` when one is given (before Taichi starts CUDA)."""
+    if device is not None:
+        os.environ["CUDA_VISIBLE_DEVICES"] = device
+
+    def exit_with_parent() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=exit_with_parent, name="parent-watch", daemon=True).start()
 
 
 def open_pool(
@@ -409,10 +424,13 @@ def open_pool(
         devices = devices if gpus is not None or len(devices) > 1 else []
 
         def one_worker(slot: int) -> cf.Executor:
-            pin = {}
-            if devices:
-                pin = {"initializer": _pin_gpu, "initargs": (devices[slot % len(devices)],)}
-            return cf.ProcessPoolExecutor(max_workers=1, mp_context=context, **pin)
+            device = devices[slot % len(devices)] if devices else None
+            return cf.ProcessPoolExecutor(
+                max_workers=1,
+                mp_context=context,
+                initializer=_start_worker,
+                initargs=(os.getpid(), device),
+            )
 
         return EvaluationPool(one_worker, workers, max_retries, isolated=True, **limits)
     import dask

@@ -5,6 +5,9 @@ from __future__ import annotations
 import concurrent.futures as cf
 import math
 import os
+import subprocess
+import sys
+import textwrap
 import time
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -14,7 +17,13 @@ import pytest
 
 from optim.bo.loop import BOSettings
 from optim.bo.objectives import AnalyticObjective
-from optim.runs.executors import EvaluationPool, InlineExecutor, evaluate_design, open_pool
+from optim.runs.executors import (
+    PARENT_CHECK_S,
+    EvaluationPool,
+    InlineExecutor,
+    evaluate_design,
+    open_pool,
+)
 from optim.runs.store import TrialStore
 from optim.studies.stages import run_study
 from rover_terrain_env.validation import ParameterError
@@ -53,6 +62,11 @@ def _gpu_of_worker(design):
 def _sleep_forever(design):
     time.sleep(600)
     return {"status": "ok", "objective": 0.0}
+
+
+def _write_pid_then_sleep(path, design):
+    Path(path).write_text(str(os.getpid()))
+    return _sleep_forever(design)
 
 
 @dataclass(frozen=True)
@@ -279,3 +293,47 @@ def test_an_input_the_objective_refuses_is_abandoned_without_retries(tmp_path):
         results = _drain(pool)
     assert results[1].status == "invalid" and "spacing=0.08" in results[1].reason
     assert len(calls.read_text().splitlines()) == 1
+
+
+#: a campaign process: one process worker, one trial that sleeps, then waits for the kill
+CAMPAIGN = textwrap.dedent(
+    """
+    import functools, sys, time
+    from optim.runs.executors import open_pool
+    from tests.optim.test_executors import DESIGN, _write_pid_then_sleep
+    with open_pool("process", 1) as pool:
+        pool.submit(1, functools.partial(_write_pid_then_sleep, sys.argv[1]), DESIGN)
+        time.sleep(600)
+    """
+)
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie waiting to be reaped."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_a_killed_campaign_takes_its_worker_with_it(tmp_path):
+    """SIGKILL the campaign process while its worker runs a trial: the orphaned worker must
+    exit within a few of its parent checks instead of running the trial on."""
+    pid_file = tmp_path / "worker.pid"
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    campaign = subprocess.Popen([sys.executable, "-c", CAMPAIGN, str(pid_file)], cwd=root, env=env)
+    deadline = time.monotonic() + 120
+    while not (pid_file.exists() and pid_file.read_text()) and time.monotonic() < deadline:
+        assert campaign.poll() is None, "the campaign process ended before its trial started"
+        time.sleep(0.1)
+    worker = int(pid_file.read_text())
+    assert _running(worker)
+    campaign.kill()
+    campaign.wait()
+    deadline = time.monotonic() + 5 * PARENT_CHECK_S + 5.0
+    while _running(worker) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _running(worker)
