@@ -72,7 +72,7 @@ CASES: dict[str, Case] = {
             "wheel-drawbar",
             "validation.cases.wheel_drawbar",
             "run",
-            "pressed sinkage and drawbar pull vs slip of a 62.5 mm wheel vs Pavlov & Johnson",
+            "pressed and driven sinkage, drawbar pull vs slip: 62.5 mm wheel vs Pavlov & Johnson",
         ),
     )
 }

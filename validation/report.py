@@ -97,10 +97,19 @@ def write_table(records: list[dict[str, Any]], path: Path) -> None:
             )
 
 
+def _wheel_row(record, quantity, at, value, mean, band, digits: int) -> list:
+    """One CSV row of :func:`wheel_report`: a run's ``quantity`` at slip or load ``at``, the
+    experiments' mean and band, rounded to ``digits``."""
+    compared = [round(v, digits) for v in (value, mean, *band)]
+    where = [record["kind"], quantity, record["wheel"], record["spacing"], record["body_slip"]]
+    tail = [record["status"], record["formula_set"], round(record["wall_s"], 1)]
+    return [*where, at, *compared, *tail]
+
+
 def wheel_report(folder: Path, out: Path) -> Path:
     """Figure ``out/wheel-drawbar.png`` and ``folder/wheel_drawbar.csv`` of every spacing's
-    run journal in ``folder``: one CSV row per driven slip (DP/W) and per pressed load
-    (sinkage [m]), each with the experiments' mean and band."""
+    run journal in ``folder``: CSV rows per driven slip (DP/W, and sinkage [m]) and per
+    pressed load (sinkage [m]), each with the experiments' mean and band."""
     runs = [
         r for path in sorted(folder.glob("wheel_drawbar_d*mm.jsonl")) for r in read_journal(path)
     ]
@@ -109,6 +118,7 @@ def wheel_report(folder: Path, out: Path) -> Path:
     }
     header = [
         "kind",
+        "quantity",
         "wheel",
         "spacing",
         "body_slip",
@@ -123,36 +133,25 @@ def wheel_report(folder: Path, out: Path) -> Path:
     ]
     rows = []
     for r in sorted(runs, key=lambda r: (r["kind"], r["wheel"], -r["spacing"], r["body_slip"])):
-        common = [r["kind"], r["wheel"], r["spacing"], r["body_slip"]]
-        tail = [r["status"], r["formula_set"], round(r["wall_s"], 1)]
         if r["kind"] == "press":
             for (load, mean, band), value in zip(
                 wheel_tests.static_points(), r["sinkage_at_loads_m"], strict=True
             ):
-                rows.append(
-                    [
-                        *common,
-                        load,
-                        round(value, 5),
-                        round(mean, 5),
-                        round(band[0], 5),
-                        round(band[1], 5),
-                        *tail,
-                    ]
-                )
+                rows.append(_wheel_row(r, "sinkage_m", load, value, mean, band, 5))
         else:
             point = drives[(r["wheel"], r["slip"])]
-            rows.append(
-                [
-                    *common,
+            rows += [
+                _wheel_row(r, "dp_over_w", r["slip"], r["ratio"], point.ratio_mean, point.band, 4),
+                _wheel_row(
+                    r,
+                    "sinkage_m",
                     r["slip"],
-                    round(r["ratio"], 4),
-                    round(point.ratio_mean, 4),
-                    round(point.band[0], 4),
-                    round(point.band[1], 4),
-                    *tail,
-                ]
-            )
+                    r["sinkage_m"],
+                    point.sinkage_mean_m,
+                    point.sinkage_band,
+                    5,
+                ),
+            ]
     with (folder / "wheel_drawbar.csv").open("w", newline="") as stream:
         writer = csv.writer(stream)
         writer.writerow(header)

@@ -17,21 +17,36 @@ from validation.report import wheel_report
 
 
 def test_reference_means_and_the_pooled_scatter_of_the_repeats() -> None:
-    """Means per slip and one SD per wheel pooled over the slips (10 degrees of freedom)."""
+    """Means per slip and one SD per wheel pooled over the slips (10 degrees of freedom), for
+    DP/W and for the driven sinkage."""
     for wheel in ("smooth", "grouser"):
         points = wheel_tests.measured_points(wheel)
         rows = [row for row in wheel_tests.TRIALS if row[0] == wheel]
         assert [p.slip for p in points] == sorted({row[1] for row in rows})
-        squares = 0.0
+        squares = {"ratio": 0.0, "sinkage": 0.0}
         for point in points:
-            ratios = [pull / load for _, slip, pull, load in rows if slip == point.slip]
+            repeats = [row for row in rows if row[1] == point.slip]
+            ratios = [pull / load for _, _, pull, load, _ in repeats]
+            sinkages = [1e-3 * row[4] for row in repeats]
             assert len(ratios) == 3
             assert point.ratio_mean == pytest.approx(np.mean(ratios))
-            squares += float(np.var(ratios, ddof=1)) * 2
-        assert points[0].ratio_sd == pytest.approx(math.sqrt(squares / (len(rows) - len(points))))
+            assert point.sinkage_mean_m == pytest.approx(np.mean(sinkages))
+            squares["ratio"] += float(np.var(ratios, ddof=1)) * 2
+            squares["sinkage"] += float(np.var(sinkages, ddof=1)) * 2
+        dof = len(rows) - len(points)
+        assert points[0].ratio_sd == pytest.approx(math.sqrt(squares["ratio"] / dof))
+        assert points[0].sinkage_sd_m == pytest.approx(math.sqrt(squares["sinkage"] / dof))
         assert all(p.band[1] - p.band[0] == pytest.approx(4 * p.ratio_sd) for p in points)
+        assert all(
+            p.sinkage_band[1] - p.sinkage_band[0] == pytest.approx(4 * p.sinkage_sd_m)
+            for p in points
+        )
     smooth = wheel_tests.measured_points("smooth")
     assert smooth[0].ratio_mean < 0 < smooth[-1].ratio_mean  # rolling resistance, then pull
+    # the driven wheel digs in with slip, and deeper than it sinks pressed at the same load
+    assert np.all(np.diff([p.sinkage_mean_m for p in smooth]) > 0)
+    pressed_24n = dict((load, mean) for load, mean, _ in wheel_tests.static_points())[24.0]
+    assert smooth[0].sinkage_mean_m > pressed_24n
 
 
 def test_static_references_are_the_test_means_with_the_pooled_scatter() -> None:
@@ -76,9 +91,9 @@ def test_grousers_count_only_where_the_spacing_keeps_them() -> None:
 
 
 def test_the_case_journals_each_run_and_a_rerun_simulates_none(monkeypatch, tmp_path) -> None:
-    """A short run at 4 cm through the registry: one comparison per static load and per
-    slip, a figure, and a journal (one press, one run per slip) from which a second run takes
-    every run."""
+    """A short run at 4 cm through the registry: one comparison per static load and two per
+    slip (DP/W and sinkage), a figure, and a journal (one press, one run per slip) from which
+    a second run takes every run."""
     monkeypatch.setattr(wheel_drawbar, "DRIVE_S", 0.1)
     monkeypatch.setattr(wheel_drawbar, "STEADY_S", 0.05)
     monkeypatch.setattr(wheel_drawbar, "SETTLE_S", 0.05)
@@ -86,9 +101,10 @@ def test_the_case_journals_each_run_and_a_rerun_simulates_none(monkeypatch, tmp_
     runner = CASES["wheel-drawbar"].runner()
     with pytest.warns(UserWarning, match="under-resolved"):
         first = runner(0.04, tmp_path, False)
-    expected = len(wheel_tests.STATIC_COMPARED_N) + len(wheel_tests.measured_points("smooth"))
-    assert len(first.comparisons) == expected
-    assert [c.unit for c in first.comparisons[:3]] == ["m"] * 3
+    slips = len(wheel_tests.measured_points("smooth"))
+    assert len(first.comparisons) == len(wheel_tests.STATIC_COMPARED_N) + 2 * slips
+    assert [c.unit for c in first.comparisons[:5]] == ["m", "m", "m", "-", "m"]
+    assert first.comparisons[4].quantity == "driven sinkage smooth s=0"
     assert Path(first.figure).is_file()
     journal = read_journal(tmp_path / "wheel_drawbar_d40mm.jsonl")
     assert len(journal) == 1 + len(wheel_tests.measured_points("smooth"))
@@ -106,5 +122,6 @@ def test_the_case_journals_each_run_and_a_rerun_simulates_none(monkeypatch, tmp_
     assert figure.is_file()
     with (tmp_path / "wheel_drawbar.csv").open() as stream:
         rows = list(csv.DictReader(stream))
-    assert [row["kind"] for row in rows] == ["drive"] * 5 + ["press"] * 3
+    assert [row["kind"] for row in rows] == ["drive"] * 10 + ["press"] * 3
+    assert [row["quantity"] for row in rows[:2]] == ["dp_over_w", "sinkage_m"]
     assert {row["spacing"] for row in rows} == {"0.04"}

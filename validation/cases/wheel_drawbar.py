@@ -225,22 +225,24 @@ def simulate(
 
 
 def figure(runs: list[dict[str, Any]], path: Path) -> Path:
-    """Three panels: the smooth wheel's sinkage against load when pressed, and DP/W against
-    slip of each wheel; the experiments (means and bands, each repeat) and the simulated runs
-    (journal records of :func:`simulate_press` and :func:`simulate`) of every spacing and rim
-    slip condition among them (frictionless rims dotted)."""
+    """Four panels: the smooth wheel's sinkage against load when pressed, each wheel's
+    sinkage against slip when driven, and DP/W against slip of each wheel; the experiments
+    (means and bands, each repeat) and the simulated runs (journal records of
+    :func:`simulate_press` and :func:`simulate`) of every spacing and rim slip condition
+    among them (frictionless rims dotted)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(13.0, 3.8))
+    fig, grid = plt.subplots(2, 2, figsize=(11.0, 7.6))
+    axes = grid.ravel()
     spacings = sorted({r["spacing"] for r in runs}, reverse=True)
     markers = dict(zip(spacings, "sD^v<>", strict=False))
     colours = {d0: f"C{index}" for index, d0 in enumerate(spacings)}
     styles = (("no_slip", "--", ""), ("free_slip", ":", ", frictionless"))
 
-    def simulated(axis, kind: str, wheel: str, x_key: str, y_of) -> None:
+    def simulated(axis, kind: str, wheel: str, x_key: str, y_of, tag: str = "") -> None:
         for spacing in spacings:
             for body_slip, line, note in styles:
                 ok = sorted(
@@ -258,7 +260,7 @@ def figure(runs: list[dict[str, Any]], path: Path) -> Path:
                         markers[spacing] + line,
                         color=colours[spacing],
                         mfc="none",
-                        label=f"CRM, d0 = {spacing * 100:g} cm{note}",
+                        label=f"CRM, d0 = {spacing * 100:g} cm{note}{tag}",
                     )
 
     pressed = axes[0]
@@ -290,7 +292,23 @@ def figure(runs: list[dict[str, Any]], path: Path) -> Path:
     pressed.set_xlabel("load [N]")
     pressed.set_ylabel("sinkage [mm]")
     pressed.set_title(f"smooth wheel pressed at {PRESS_SPEED * 1e3:g} mm/s", fontsize=9)
-    for axis, wheel in zip(axes[1:], ("smooth", "grouser"), strict=True):
+    driven = axes[1]
+    for wheel, marker, grey in (("smooth", "o", "k"), ("grouser", "s", "0.45")):
+        points = measured_points(wheel)
+        driven.errorbar(
+            [p.slip for p in points],
+            [1e3 * p.sinkage_mean_m for p in points],
+            yerr=[1e3 * BAND_SD * p.sinkage_sd_m for p in points],
+            fmt=marker,
+            color=grey,
+            capsize=3,
+            label=f"experiment, {wheel} (mean, band)",
+        )
+        simulated(driven, "drive", wheel, "slip", lambda r: 1e3 * r["sinkage_m"], f", {wheel}")
+    driven.set_xlabel("slip 1 - v / (omega r)")
+    driven.set_ylabel("sinkage [mm]")
+    driven.set_title("driven, about 24 N: sinkage below the undisturbed surface", fontsize=9)
+    for axis, wheel in zip(axes[2:], ("smooth", "grouser"), strict=True):
         points = measured_points(wheel)
         axis.errorbar(
             [p.slip for p in points],
@@ -347,17 +365,26 @@ def run(
         Comparison(f"static sinkage W={load:g} N", "m", carried, mean, band, SOURCE)
         for (load, mean, band), carried in zip(statics, press["sinkage_at_loads_m"], strict=True)
     ]
-    comparisons += [
-        Comparison(
-            f"DP/W {p.wheel} s={p.slip:g}",
-            "-",
-            record["ratio"] if record["status"] == "ok" else math.nan,
-            p.ratio_mean,
-            p.band,
-            SOURCE,
-        )
-        for p, record in zip(points, drives, strict=True)
-    ]
+    for p, record in zip(points, drives, strict=True):
+        ok = record["status"] == "ok"
+        comparisons += [
+            Comparison(
+                f"DP/W {p.wheel} s={p.slip:g}",
+                "-",
+                record["ratio"] if ok else math.nan,
+                p.ratio_mean,
+                p.band,
+                SOURCE,
+            ),
+            Comparison(
+                f"driven sinkage {p.wheel} s={p.slip:g}",
+                "m",
+                record["sinkage_m"] if ok else math.nan,
+                p.sinkage_mean_m,
+                p.sinkage_band,
+                SOURCE,
+            ),
+        ]
     path = figure(records, out_dir / f"wheel_drawbar_d{spacing * 1000:g}mm.png")
     details = {
         "soil": sand().to_dict(),
