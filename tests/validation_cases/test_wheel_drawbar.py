@@ -125,3 +125,21 @@ def test_the_case_journals_each_run_and_a_rerun_simulates_none(monkeypatch, tmp_
     assert [row["kind"] for row in rows] == ["drive"] * 10 + ["press"] * 3
     assert [row["quantity"] for row in rows[:2]] == ["dp_over_w", "sinkage_m"]
     assert {row["spacing"] for row in rows} == {"0.04"}
+
+
+def test_a_journaled_run_is_reused_only_with_the_same_sand_numerics_and_rig(monkeypatch):
+    """setup() is what a journal record is checked against: it must survive the JSON round
+    trip unchanged (else every run would be rerun) and change with the sand and with the
+    terrain numerics of the rim condition."""
+    import json
+
+    from rover_terrain_env.episode import rover
+
+    base = wheel_drawbar.setup()
+    assert json.loads(json.dumps(base)) == base
+    assert wheel_drawbar.setup("free_slip") != base
+    monkeypatch.setattr(wheel_tests, "SAND_DENSITY", 1400.0)
+    assert wheel_drawbar.setup()["sand"]["rho"] == 1400.0
+    monkeypatch.undo()
+    monkeypatch.setattr(rover, "ROVER_CFL", 0.5 * rover.ROVER_CFL)
+    assert wheel_drawbar.setup()["numerics"]["cfl_factor"] != base["numerics"]["cfl_factor"]

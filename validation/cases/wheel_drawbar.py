@@ -11,9 +11,11 @@ solver's artificial viscosity does (docs/validation.md §5.2).
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Mapping
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -65,9 +67,11 @@ def effective_radius(spacing: float) -> float:
     return WHEEL_RADIUS + 0.5 * spacing
 
 
-def setup() -> dict[str, Any]:
-    """The case constants a run depends on; a journaled run with other values is rerun."""
-    return {
+def setup(body_slip: str = "no_slip") -> dict[str, Any]:
+    """What a run with the rim slip condition ``body_slip`` depends on besides its slip and
+    spacing, in JSON form: the case constants, the sand, the terrain numerics and the rig's
+    defaults. A journaled run with other values is rerun."""
+    constants = {
         "travel_speed": TRAVEL_SPEED,
         "drive_s": DRIVE_S,
         "steady_s": STEADY_S,
@@ -78,7 +82,11 @@ def setup() -> dict[str, Any]:
         "settle": [SETTLE_S, SETTLE_DAMPING],
         "force_smoothing": FORCE_SMOOTHING,
         "sinkage_datum": "effective rim, r_o + d0/2",
+        "sand": sand().to_dict(),
+        "numerics": _settings(body_slip).to_dict(),
+        "rig": asdict(SingleWheelParams()),
     }
+    return json.loads(json.dumps(constants))
 
 
 def rig_overrides(
@@ -156,7 +164,7 @@ def simulate_press(spacing: float, body_slip: str = "no_slip") -> dict[str, Any]
         "kind": "press",
         "wheel": "smooth",
         "spacing": spacing,
-        "setup": setup(),
+        "setup": setup(body_slip),
         "body_slip": body_slip,
         "status": "ok" if np.all(np.isfinite(carried)) else "short",
         "sinkage_at_loads_m": carried,
@@ -200,7 +208,7 @@ def simulate(
     load = point.load_n
     return {
         "kind": "drive",
-        "setup": setup(),
+        "setup": setup(body_slip),
         "wheel": point.wheel,
         "slip": point.slip,
         "spacing": spacing,
@@ -355,7 +363,7 @@ def run(
     journal = out_dir / f"wheel_drawbar_d{spacing * 1000:g}mm.jsonl"
     done = {record["key"]: record for record in read_journal(journal)}
     for key, simulation, what in tqdm(jobs, desc="runs", disable=not progress):
-        if key not in done or done[key].get("setup") != setup():
+        if key not in done or done[key].get("setup") != setup(body_slip):
             arguments = (spacing, body_slip) if what is None else (what, spacing, body_slip)
             done[key] = {"key": key, **simulation(*arguments)}
             append_record(journal, done[key])
