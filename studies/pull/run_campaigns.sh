@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The three pull campaigns of docs/results.md §2, run or resumed one after the other on this
+# machine (each journals every trial; kill it at any point and run it again), then their
+# comparison. Run from the repository root: bash studies/pull/run_campaigns.sh
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+here=studies/pull
+resume() { [[ -f "$1" ]] && echo --resume || true; }
+
+# single-fidelity BO at 2 cm, the baseline, as the paper ran it (no early stopping)
+rover-crm optimize --study pull --spacing 0.02 --budget 100 --sobol 40 --no-prune --seed 0 \
+    --store "$here/pull_sf2cm.db" $(resume "$here/pull_sf2cm.db")
+# multi-fidelity BO with early stopping, target 2 cm
+rover-crm optimize --study pull --fidelities 0.03,0.02 --budget 200 --sobol 40 --seed 0 \
+    --store "$here/pull_mf.db" $(resume "$here/pull_mf.db")
+# Sobol only at 2 cm: its first 40 trials are the single-fidelity campaign's, copied once
+if [[ ! -f "$here/pull_sobol2cm.db" ]]; then
+    python scripts/fork_sobol_campaign.py "$here/pull_sf2cm.db" "$here/pull_sobol2cm.db" --sobol 100
+fi
+rover-crm optimize --study pull --spacing 0.02 --budget 100 --sobol 100 --no-prune --seed 0 \
+    --store "$here/pull_sobol2cm.db" --resume
+rover-crm report "$here/pull_mf.db" "$here/pull_sf2cm.db" "$here/pull_sobol2cm.db" \
+    --out "$here/campaigns"
