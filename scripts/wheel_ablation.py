@@ -44,6 +44,12 @@ VARIANTS = (
     Variant("no free-surface test", {"free_surface": "none"}),
     Variant("artificial viscosity 0.02", {"viscosity_alpha": 0.02}),
     Variant("E = 10 MPa", {}, {"E": 1.0e7}),
+    # the model's only volume change is elastic: does a more compressible soil resist less?
+    # (Poisson's ratio moves the bulk modulus K at almost the same shear modulus G: x1.18 at
+    # nu = 0.1, x0.9 at 0.45)
+    Variant("E = 0.3 MPa", {}, {"E": 3.0e5}),
+    Variant("nu = 0.1 (K halved)", {}, {"nu": 0.1}),
+    Variant("nu = 0.45 (K x4)", {}, {"nu": 0.45}),
     # the sand's friction angle is an angle of repose; a peak angle of a sand is larger
     Variant("friction angle 35 deg", {}, {"mu_s": 0.7002, "mu_2": 0.7002}),
     # the case drives five times faster than the experiments (1 cm/s) to stay affordable
