@@ -365,11 +365,13 @@ def visible_gpus() -> list[str]:
 PARENT_CHECK_S = 1.0
 
 
-def _start_worker(parent: int, device: str | None) -> None:
-    """Process-worker initializer: exit as soon as ``parent`` (the campaign's process id) is
-    gone, and see only GPU ``device`` when one is given (before Taichi starts CUDA)."""
+def _start_worker(device: str | None) -> None:
+    """Process-worker initializer: exit as soon as the campaign process that started this
+    worker is gone (the parent process id changes when the parent dies), and see only GPU
+    ``device`` when one is given (before Taichi starts CUDA)."""
     if device is not None:
         os.environ["CUDA_VISIBLE_DEVICES"] = device
+    parent = os.getppid()
 
     def exit_with_parent() -> None:
         while os.getppid() == parent:
@@ -429,7 +431,7 @@ def open_pool(
                 max_workers=1,
                 mp_context=context,
                 initializer=_start_worker,
-                initargs=(os.getpid(), device),
+                initargs=(device,),
             )
 
         return EvaluationPool(one_worker, workers, max_retries, isolated=True, **limits)
