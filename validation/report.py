@@ -97,7 +97,15 @@ def write_table(records: list[dict[str, Any]], path: Path) -> None:
             )
 
 
-def _wheel_row(record, quantity, at, value, mean, band, digits: int) -> list:
+def _wheel_row(
+    record: dict[str, Any],
+    quantity: str,
+    at: float,
+    value: float,
+    mean: float,
+    band: tuple[float, float],
+    digits: int,
+) -> list[Any]:
     """One CSV row of :func:`wheel_report`: a run's ``quantity`` at slip or load ``at``, the
     experiments' mean and band, rounded to ``digits``."""
     compared = [round(v, digits) for v in (value, mean, *band)]

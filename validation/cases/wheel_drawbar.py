@@ -78,7 +78,7 @@ def setup(body_slip: str = "no_slip") -> dict[str, Any]:
         "bin": BIN,
         "press_speed": PRESS_SPEED,
         "press_depth": PRESS_DEPTH,
-        "press_bed": list(PRESS_BED),
+        "press_bed": PRESS_BED,
         "settle": [SETTLE_S, SETTLE_DAMPING],
         "force_smoothing": FORCE_SMOOTHING,
         "sinkage_datum": "effective rim, r_o + d0/2",
