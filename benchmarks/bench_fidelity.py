@@ -65,17 +65,27 @@ def designs() -> dict[str, dict[str, float]]:
     return {**ANCHOR_DESIGNS, **points}
 
 
-def plan(spacings: Sequence[float], fine_spacings: Sequence[float]) -> Iterator[tuple]:
-    """(design name, scenario, spacing) in run order: coarse to fine, then the fine levels."""
+def plan(
+    spacings: Sequence[float],
+    fine_spacings: Sequence[float],
+    scenarios: Sequence[str] = SCENARIOS,
+) -> Iterator[tuple]:
+    """(design name, scenario, spacing) in run order: coarse to fine, then the fine levels.
+
+    ``scenarios`` keeps only those scenarios, so that one scenario's level can be completed
+    before the other's.
+    """
     names = list(designs())
     for spacing in sorted(spacings, reverse=True):
         for name in names:
             for scenario in SCENARIOS:
-                yield name, scenario, spacing
+                if scenario in scenarios:
+                    yield name, scenario, spacing
     for spacing in sorted(fine_spacings, reverse=True):
         for name in names[:FINE_DESIGNS]:
             for scenario in FINE_SCENARIOS:
-                yield name, scenario, spacing
+                if scenario in scenarios:
+                    yield name, scenario, spacing
 
 
 def read_journal(path: Path) -> list[dict[str, Any]]:
@@ -99,7 +109,9 @@ def run(args: argparse.Namespace) -> None:
 
     journal = args.out / "journal.jsonl"
     done = {(r["design_name"], r["scenario"], r["spacing"]) for r in read_journal(journal)}
-    todo = [key for key in plan(args.spacings, args.fine_spacings) if key not in done]
+    todo = [
+        key for key in plan(args.spacings, args.fine_spacings, args.scenarios) if key not in done
+    ]
     table = designs()
     reference = Reference(args.arch)
 
@@ -308,6 +320,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         nargs="*",
         default=[0.01],
         help="spacings [m] run for the first five designs, pull only",
+    )
+    parser.add_argument(
+        "--scenarios",
+        nargs="+",
+        default=list(SCENARIOS),
+        choices=SCENARIOS,
+        help="run only these scenarios (the report always covers the whole journal)",
     )
     parser.add_argument("--arch", default="cpu", choices=["cpu", "cuda", "auto"])
     parser.add_argument("--report", action="store_true", help="summarize the journal, run none")
