@@ -96,10 +96,11 @@ def _compare(stores: list[Path], out: Path) -> None:
     for store in stores:
         with TrialStore(store) as trials:
             frame = trials.frame()
+            configs = trials.stage_configs()
         stages = list(frame.groupby(["study", "stage"], sort=True))
         for (study, stage), group in stages:
             label = store.stem if len(stages) == 1 else f"{store.stem}:{study}/{stage}"
-            curves[label] = campaign_curve(group)
+            curves[label] = campaign_curve(group, configs.get((study, int(stage))))
     if not curves:
         print("no trials in any store")
         return

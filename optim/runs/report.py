@@ -19,11 +19,13 @@ Per-trial times (seconds), for finished trials:
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from optim.bo.space import ALL_PARAMS
+from optim.runs.store import target_spacing
 from rover_terrain_env.metrics import SCORED_STATUSES
 
 #: seconds per pass of the reference workload on the reference machine: the project's 2-core
@@ -50,19 +52,20 @@ def trial_times(frame):
     return done
 
 
-def campaign_curve(frame):
+def campaign_curve(frame, config: Mapping | None = None):
     """Best J so far against the cost spent, for a one-stage campaign (rows of
-    :meth:`TrialStore.frame`, one study and stage).
+    :meth:`TrialStore.frame`, one study and stage; ``config`` its saved stage config, or None).
 
     One row per finished trial in journal order: ``study``, ``stage``, ``trial_index``, ``spacing``,
-    ``status``, cumulative ``hours`` (``cost_s``) and ``hours_ref`` (``cost_ref_s``; NaN when
-    the stage has no reference measurement), and ``best``, the lowest J so far among the
-    scored trials at the campaign's finest spacing (its target fidelity; NaN before the
-    first)."""
+    ``status``, ``target_spacing`` (:func:`~optim.runs.store.target_spacing`), cumulative
+    ``hours`` (``cost_s``) and ``hours_ref`` (``cost_ref_s``; NaN when the stage has no
+    reference measurement), and ``best``, the lowest J so far among the scored trials at the
+    target spacing (NaN before the first)."""
     done = trial_times(frame).sort_values("trial_id")
-    target = done["spacing"].min()
+    target = target_spacing(done, config)
     at_target = np.isclose(done["spacing"], target) & done["status"].isin(SCORED_STATUSES)
     curve = done[["study", "stage", "trial_index", "spacing", "status"]].copy()
+    curve["target_spacing"] = target
     curve["hours"] = done["cost_s"].cumsum() / 3600.0
     curve["hours_ref"] = done["cost_ref_s"].cumsum(skipna=False) / 3600.0
     curve["best"] = done["objective"].where(at_target).cummin().ffill()
@@ -89,7 +92,7 @@ def campaign_table(curves):
         statuses = curve["status"]
         row = {
             "campaign": label,
-            "target_spacing": curve["spacing"].min(),
+            "target_spacing": _target(curve),
             "trials": len(curve),
             "pruned": int((statuses == "pruned").sum()),
             "failed": int((~statuses.isin([*SCORED_STATUSES, "pruned"])).sum()),
@@ -113,7 +116,12 @@ def _same_problem(curve, other) -> bool:
     same_stage = set(zip(curve["study"], curve["stage"], strict=True)) == set(
         zip(other["study"], other["stage"], strict=True)
     )
-    return same_stage and bool(np.isclose(curve["spacing"].min(), other["spacing"].min()))
+    return same_stage and bool(np.isclose(_target(curve), _target(other)))
+
+
+def _target(curve) -> float:
+    """A campaign curve's target spacing [m] (NaN for an empty curve)."""
+    return float(curve["target_spacing"].iloc[0]) if len(curve) else float("nan")
 
 
 def plot_campaigns(curves, path: str | Path) -> None:
@@ -180,9 +188,12 @@ def best_designs(frame, top: int = 5):
     return best.sort_values(["study", "stage", "spacing"], kind="stable", ignore_index=True)
 
 
-def plot_convergence(frame, path: str | Path) -> None:
+def plot_convergence(
+    frame, path: str | Path, configs: Mapping[tuple[str, int], Mapping] | None = None
+) -> None:
     """Objective per scored trial (dots, one marker per spacing when a stage has several) and
-    best so far at the stage's finest spacing (line), pruned trials at their lower bound
+    best so far at the stage's target spacing (line; ``configs``: the saved stage configs by
+    (study, stage), :meth:`TrialStore.stage_configs`), pruned trials at their lower bound
     (triangles) and failures as crosses at the worst scored objective, as a PNG."""
     import matplotlib
 
@@ -211,7 +222,7 @@ def plot_convergence(frame, path: str | Path) -> None:
                         color=color,
                         label=label,
                     )
-        target = min(spacings) if spacings else np.nan
+        target = target_spacing(group, (configs or {}).get((study, int(stage))))
         at_target = np.isclose(group["spacing"], target) & group["status"].isin(SCORED_STATUSES)
         objective = group["objective"].where(at_target)
         ax.plot(
@@ -297,7 +308,7 @@ def write_report(store_path: str | Path, out_dir: str | Path, top: int = 5) -> d
         if frame.empty:
             return written
         written["convergence"] = out / "convergence.png"
-        plot_convergence(frame, written["convergence"])
+        plot_convergence(frame, written["convergence"], store.stage_configs())
         written["cost"] = out / "cost.png"
         plot_cost(frame, written["cost"])
         written["best_designs"] = out / "best_designs.csv"

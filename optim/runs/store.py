@@ -105,6 +105,17 @@ def best_trial(trials: pd.DataFrame) -> pd.Series | None:
     return scored.loc[objective.idxmin()]
 
 
+def target_spacing(trials: pd.DataFrame, config: Mapping | None) -> float:
+    """The spacing [m] at which one stage's J counts: ``config["spacing"]`` for a stage whose
+    saved config (:meth:`TrialStore.stage_config`) names it, else the finest spacing among
+    ``trials`` (NaN when there are none). A multi-fidelity stage's target is known before
+    its first trial at that spacing has run."""
+    if config and config.get("spacing") is not None:
+        return float(config["spacing"])
+    spacings = pd.to_numeric(trials["spacing"], errors="coerce")
+    return float(spacings.min()) if spacings.notna().any() else float("nan")
+
+
 def at_target_fidelity(trials: pd.DataFrame, config: Mapping | None) -> pd.DataFrame:
     """The rows of one stage's ``trials`` that ran at its target spacing: all of them for a
     single-fidelity stage or one whose config is unknown (None, as for a store copied without

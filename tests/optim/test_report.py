@@ -168,6 +168,23 @@ def test_campaign_costs_are_compared_at_the_reference_machine_speed(tmp_path):
     assert (tmp_path / "c.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_campaign_before_its_first_target_trial_has_no_best(tmp_path):
+    """A multi-fidelity campaign that has so far run only its cheap level: J at 3 cm is not a
+    result at the 2 cm target its stage config names, so there is no best yet, and the
+    campaign does not compare with one whose finest trials ran at 3 cm."""
+    trials = [(0.03, "ok", 2.0, 36.0), (0.03, "ok", 1.0, 36.0)]
+    frame = _campaign_store(tmp_path / "early.db", trials, REFERENCE_MACHINE_S)
+    config = {"spacing": 0.02, "fidelities": [0.03, 0.02]}
+    early = campaign_curve(frame, config)
+    assert early["target_spacing"].eq(0.02).all() and early["best"].isna().all()
+    unknown = campaign_curve(frame)  # without its config, the finest spacing present counts
+    assert unknown["best"].tolist() == [2.0, 1.0]
+    table = campaign_table({"early": early, "coarse": unknown}).set_index("campaign")
+    assert table.loc["early", "target_spacing"] == 0.02
+    assert np.isnan(table.loc["coarse", "hours_ref_to_early"])
+    assert np.isnan(table.loc["early", "hours_ref_to_coarse"])
+
+
 def test_a_stage_without_a_reference_leaves_the_reference_hours_unknown(tmp_path):
     frame = _campaign_store(tmp_path / "old.db", [(0.02, "ok", 4.0, 36.0)], None)
     assert np.isnan(campaign_curve(frame)["hours_ref"]).all()
