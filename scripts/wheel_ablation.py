@@ -5,11 +5,14 @@ The wheel-drawbar case (docs/validation.md §5) finds the simulated smooth wheel
 drive (``validation.cases.wheel_drawbar.simulate``) at the slips in ``SLIPS`` with one terrain
 setting, sand field, carriage speed or drive length changed per variant, journals each run
 (one JSON line, skipped on a rerun), and writes the table of DP/W per variant and slip next to
-the experiments.
+the experiments. With ``--press`` it presses the wheel into each variant's bed instead
+(``validation.cases.wheel_drawbar.simulate_press``), for the variants that change the soil or
+the numerics, into the same journal.
 
 Usage::
 
     python scripts/wheel_ablation.py --out out/wheel_ablation [--spacing 0.02] [--only NAME,...]
+    python scripts/wheel_ablation.py --out out/wheel_ablation --press
 """
 
 from __future__ import annotations
@@ -106,9 +109,17 @@ VARIANTS = (
 )
 
 
-def run_key(variant: Variant, slip: float, spacing: float) -> str:
-    """The journal key of one (variant, slip) drive at ``spacing`` [m]."""
-    return f"{variant.name}/s={slip:g}/d0={spacing:g}"
+def run_key(variant: Variant, slip: float | None, spacing: float) -> str:
+    """The journal key of one (variant, slip) drive at ``spacing`` [m], or with ``slip``
+    None of the variant's press."""
+    what = "press" if slip is None else f"s={slip:g}"
+    return f"{variant.name}/{what}/d0={spacing:g}"
+
+
+def pressable(variant: Variant) -> bool:
+    """Whether a press tells the variant from the default: it changes the soil or the
+    numerics, not only the carriage speed or the drive's length."""
+    return bool(variant.settings or variant.soil) or variant.name == "default"
 
 
 def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
@@ -146,6 +157,7 @@ def main() -> None:
     parser.add_argument("--out", default="out/wheel_ablation", help="output folder")
     parser.add_argument("--spacing", type=float, default=0.02, help="particle spacing [m]")
     parser.add_argument("--only", default="", help="comma-separated variant names to run")
+    parser.add_argument("--press", action="store_true", help="press the variants, not drive")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -153,23 +165,30 @@ def main() -> None:
     wanted = {name.strip() for name in args.only.split(",") if name.strip()}
     points = {p.slip: p for p in wheel_tests.measured_points("smooth")}
     done = {row["key"]: row for row in read_journal(journal)}
+    slips = [None] if args.press else SLIPS
     todo = [
         (variant, slip)
         for variant in VARIANTS
-        for slip in SLIPS
+        for slip in slips
         if (not wanted or variant.name in wanted)
+        and (slip is not None or pressable(variant))
         and run_key(variant, slip, args.spacing) not in done
     ]
     for variant, slip in tqdm(todo, desc="runs"):
         key = run_key(variant, slip, args.spacing)
-        record = wheel_drawbar.simulate(
-            points[slip],
-            args.spacing,
-            settings=variant.settings,
-            soil=variant.soil,
-            travel_speed=variant.travel_speed,
-            drive_scale=variant.drive_scale,
-        )
+        if slip is None:
+            record = wheel_drawbar.simulate_press(
+                args.spacing, settings=variant.settings, soil=variant.soil
+            )
+        else:
+            record = wheel_drawbar.simulate(
+                points[slip],
+                args.spacing,
+                settings=variant.settings,
+                soil=variant.soil,
+                travel_speed=variant.travel_speed,
+                drive_scale=variant.drive_scale,
+            )
         done[key] = {"key": key, "variant": variant.name, **record}
         append_record(journal, done[key])
     (out / "table.md").write_text(table(done, args.spacing))

@@ -123,9 +123,16 @@ def _settings(body_slip: str, **overrides: Any) -> SPHSettings:
     return rover_sph_settings(body_slip=body_slip, **overrides)
 
 
-def simulate_press(spacing: float, body_slip: str = "no_slip") -> dict[str, Any]:
+def simulate_press(
+    spacing: float,
+    body_slip: str = "no_slip",
+    settings: Mapping[str, Any] | None = None,
+    soil: Mapping[str, float] | None = None,
+) -> dict[str, Any]:
     """Press the smooth wheel into a settled bed of the sand at PRESS_SPEED, as the static
     tests did; the sinkage [m] at which it first carries each load of STATIC_COMPARED_N.
+    ``settings`` and ``soil`` override terrain settings and sand fields as in
+    :func:`simulate`, and are recorded with the result.
 
     Sinkage is measured from the settled surface (the top particle centres plus d0 / 2) to the
     bottom of the effective rim (:func:`effective_radius`); the press starts with it a quarter
@@ -136,7 +143,12 @@ def simulate_press(spacing: float, body_slip: str = "no_slip") -> dict[str, Any]
 
     started = time.perf_counter()
     length, width, depth = PRESS_BED
-    terrain = CRMTerrain(soil=sand(), spacing=spacing, settings=_settings(body_slip), arch="auto")
+    terrain = CRMTerrain(
+        soil=sand(**(soil or {})),
+        spacing=spacing,
+        settings=_settings(body_slip, **(settings or {})),
+        arch="auto",
+    )
     terrain.add_soil_box((0.0, 0.0, 0.0), PRESS_BED)
     terrain.add_container((0.0, 0.0, 0.0), (length, width, depth + 2 * spacing))
     body = terrain.add_body(wheel_markers(wheel_design("smooth"), spacing))
@@ -169,6 +181,8 @@ def simulate_press(spacing: float, body_slip: str = "no_slip") -> dict[str, Any]
         "spacing": spacing,
         "setup": setup(body_slip),
         "body_slip": body_slip,
+        "settings_overrides": dict(settings or {}),
+        "soil_overrides": dict(soil or {}),
         "status": "ok" if np.all(np.isfinite(carried)) else "short",
         "sinkage_at_loads_m": carried,
         "formula_set": terrain.settings.formula_set,
