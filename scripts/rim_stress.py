@@ -13,9 +13,11 @@ sum of two parts:
     DP = sum(-sigma sin(theta) + tau cos(theta)) dA,
 
 the pressure part (negative where the soil ahead of the wheel pushes it back) and the shear
-part (the traction). Writes ``<out>/<name>.json`` (bins, parts, the case's record) and a
-figure of every JSON in ``<out>`` (``--figure``, default ``<out>/rim_stress.png``).
-docs/traction.md §4 quotes them.
+part (the traction). Over the same window it records the soil's surface along the wheel's
+path: the highest particle centre in 5 mm bins of x about the wheel's centre, over the
+strip the rim covers (|y - y_wheel| <= b/2). Writes ``<out>/<name>.json`` (bins, parts,
+profile, the case's record) and a figure of every JSON in ``<out>`` (``--figure``, default
+``<out>/rim_stress.png``). docs/traction.md §4 quotes them.
 
 Usage::
 
@@ -38,6 +40,22 @@ from validation.cases import wheel_drawbar, wheel_tests
 
 BIN_DEG = 10.0  # width of the angle bins [deg]
 EDGES = np.arange(-180.0, 180.0 + BIN_DEG, BIN_DEG)  # bin edges [deg]
+PROFILE_BIN = 0.005  # width of the surface profile's bins [m]
+#: bin edges of the surface profile, x - x_wheel [m] (+: ahead of the wheel)
+PROFILE_EDGES = np.arange(-0.15, 0.15 + 0.5 * PROFILE_BIN, PROFILE_BIN)
+
+
+def surface_profile(positions: np.ndarray, centre: np.ndarray, half_width: float) -> np.ndarray:
+    """Height [m] above ``centre`` of the highest particle centre in each bin of
+    PROFILE_EDGES (x - centre_x), over the strip |y - centre_y| <= ``half_width`` [m]; NaN
+    where a bin holds none. ``positions`` (n, 3) and ``centre`` (3,) [m], world frame."""
+    d = positions - centre
+    strip = np.abs(d[:, 1]) <= half_width
+    index = np.digitize(d[strip, 0], PROFILE_EDGES) - 1
+    inside = (index >= 0) & (index < len(PROFILE_EDGES) - 1)
+    top = np.full(len(PROFILE_EDGES) - 1, -np.inf)
+    np.maximum.at(top, index[inside], d[strip, 2][inside])
+    return np.where(np.isfinite(top), top, np.nan)
 
 
 def rim_components(x: np.ndarray, forces: np.ndarray) -> dict[str, np.ndarray]:
@@ -85,11 +103,16 @@ def main() -> None:
     nbins = len(EDGES) - 1
     sums = {"pressure_n": np.zeros(nbins), "shear_n": np.zeros(nbins)}
     parts = {"pressure": [], "shear": []}
+    profiles = []
+    design = wheel_tests.wheel_design("smooth")
+    width = design.w_r * design.r_o
 
     def read(terrain: CRMTerrain, time: float) -> None:
         if time < steady_start:
             return
-        parts_now = rim_components(*terrain.marker_forces(0))
+        markers, forces = terrain.marker_forces(0)
+        profiles.append(surface_profile(terrain.positions(), markers.mean(axis=0), 0.5 * width))
+        parts_now = rim_components(markers, forces)
         theta = np.radians(parts_now["theta_deg"])
         parts["pressure"].append(float((-parts_now["pressure_n"] * np.sin(theta)).sum()))
         parts["shear"].append(float((parts_now["shear_n"] * np.cos(theta)).sum()))
@@ -108,8 +131,8 @@ def main() -> None:
     samples = len(parts["pressure"])
     if samples == 0:
         raise SystemExit(f"{args.name}: the drive ended ({record['status']}) before its window")
-    design = wheel_tests.wheel_design("smooth")
-    area = math.radians(BIN_DEG) * (design.r_o + 0.5 * args.spacing) * design.w_r * design.r_o
+    radius = design.r_o + 0.5 * args.spacing
+    area = math.radians(BIN_DEG) * radius * width
     result = {
         "name": args.name,
         "slip": args.slip,
@@ -125,6 +148,9 @@ def main() -> None:
         "dp_shear_over_w": float(np.mean(parts["shear"])) / point.load_n,
         "dp_over_w": record["ratio"],
         "sinkage_m": record["sinkage_m"],
+        "profile_x_m": (0.5 * (PROFILE_EDGES[:-1] + PROFILE_EDGES[1:])).tolist(),
+        "profile_top_m": np.nanmean(np.asarray(profiles), axis=0).tolist(),
+        "effective_radius_m": radius,
         "status": record["status"],
     }
     (out / f"{args.name}.json").write_text(json.dumps(result, indent=1))
@@ -137,24 +163,27 @@ def main() -> None:
 
 
 def figure(out: Path, path: Path) -> None:
-    """sigma(theta) and tau(theta) of every run in ``out``, one panel each, saved at ``path``."""
+    """sigma(theta) and tau(theta) of every run in ``out``, one panel each, and for the runs
+    that recorded it the surface along the path against the rim, saved at ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     runs = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
-    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.2), sharex=True)
+    fig, axes = plt.subplots(1, 3, figsize=(16.0, 4.2))
     for index, run in enumerate(runs):
         label = (
             f"{run['name']} (DP/W {run['dp_over_w']:+.2f}: "
             f"{run['dp_pressure_over_w']:+.2f} pressure, {run['dp_shear_over_w']:+.2f} shear)"
         )
-        for axis, key in zip(axes, ("sigma_pa", "tau_pa"), strict=True):
+        for axis, key in zip(axes[:2], ("sigma_pa", "tau_pa"), strict=True):
             axis.plot(
                 run["theta_deg"], np.asarray(run[key]) / 1e3, f"C{index}-o", ms=3, label=label
             )
-    for axis, title in zip(axes, ("pressure on the rim", "shear along the rim"), strict=True):
+        if "profile_top_m" in run:
+            plot_profile(axes[2], run, f"C{index}")
+    for axis, title in zip(axes[:2], ("pressure on the rim", "shear along the rim"), strict=True):
         axis.axhline(0.0, color="0.6", lw=0.8)
         axis.axvline(0.0, color="0.6", lw=0.8)
         axis.set_xlim(-90.0, 90.0)
@@ -162,11 +191,29 @@ def figure(out: Path, path: Path) -> None:
         axis.set_ylabel("stress [kPa]")
         axis.set_title(title)
     axes[1].legend(fontsize=7, loc="lower left")
+    axes[2].set_aspect("equal")
+    axes[2].set_xlabel("x - x_wheel [mm] (+: ahead)")
+    axes[2].set_ylabel("height above the undisturbed surface [mm]")
+    axes[2].set_title("surface (top particle + d0/2) and effective rim")
+    axes[2].grid(alpha=0.3)
     fig.suptitle("Smooth wheel of the wheel-drawbar case, mean over the steady window")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def plot_profile(axis, run: dict, color: str) -> None:
+    """One run's mean surface along the path (top particle centre + d0/2) and its effective
+    rim, in mm above the undisturbed surface."""
+    surface = run["sinkage_m"] - run["effective_radius_m"]  # below the wheel's centre
+    x = 1e3 * np.asarray(run["profile_x_m"])
+    top = 1e3 * (np.asarray(run["profile_top_m"]) + 0.5 * run["spacing"] - surface)
+    axis.plot(x, top, "-", color=color, lw=1)
+    angle = np.linspace(0.0, 2.0 * np.pi, 200)
+    radius = 1e3 * run["effective_radius_m"]
+    centre = -1e3 * surface
+    axis.plot(radius * np.sin(angle), centre + radius * np.cos(angle), ":", color=color, lw=1)
 
 
 if __name__ == "__main__":
