@@ -91,6 +91,11 @@ def main() -> None:
         default=wheel_drawbar.TRAVEL_SPEED,
         help="carriage speed [m/s] (the case's default; the experiments drove at 0.01)",
     )
+    parser.add_argument(
+        "--slip-at-effective-rim",
+        action="store_true",
+        help="the slip holds at the effective rim r_o + d0/2, not at the wheel's radius",
+    )
     parser.add_argument("--out", default="out/rim_stress", help="output folder")
     parser.add_argument("--figure", default=None, help="figure path (default <out>/rim_stress.png)")
     args = parser.parse_args()
@@ -127,6 +132,7 @@ def main() -> None:
         soil=json.loads(args.soil),
         travel_speed=args.travel_speed,
         on_sample=read,
+        slip_at_effective_rim=args.slip_at_effective_rim,
     )
     samples = len(parts["pressure"])
     if samples == 0:
@@ -140,6 +146,7 @@ def main() -> None:
         "soil_overrides": json.loads(args.soil),
         "settings_overrides": json.loads(args.settings),
         "travel_speed": args.travel_speed,
+        "slip_radius_m": record["slip_radius_m"],
         "samples": samples,
         "theta_deg": (0.5 * (EDGES[:-1] + EDGES[1:])).tolist(),
         "sigma_pa": (sums["pressure_n"] / samples / area).tolist(),

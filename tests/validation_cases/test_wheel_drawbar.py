@@ -81,6 +81,22 @@ def test_rig_drives_at_the_travel_speed_with_the_measured_load() -> None:
         wheel_drawbar.rig_overrides(point, drive_scale=wheel_drawbar.MAX_DRIVE_SCALE + 1.0)
 
 
+def test_the_slip_can_hold_at_the_effective_rim() -> None:
+    """With the slip at the effective rim, that rim's surface moves at v / (1 - s): at the
+    measured zero slip it rolls, and the rig's own slip (at the wheel's radius) is negative."""
+    radius = wheel_drawbar.effective_radius(0.02)
+    for point in wheel_tests.measured_points("smooth"):
+        rig = wheel_drawbar.rig_overrides(point, slip_radius=radius)
+        surface = rig["omega"] * radius
+        assert 1.0 - wheel_drawbar.TRAVEL_SPEED / surface == pytest.approx(point.slip)
+        speed = rig["omega"] * wheel_tests.WHEEL_RADIUS * (1 - rig["slip"])
+        assert speed == pytest.approx(wheel_drawbar.TRAVEL_SPEED)
+    zero = wheel_drawbar.rig_overrides(wheel_tests.measured_points("smooth")[0], slip_radius=radius)
+    assert zero["slip"] == pytest.approx(1.0 - radius / wheel_tests.WHEEL_RADIUS)
+    with pytest.raises(ParameterError, match="slip_radius"):
+        wheel_drawbar.rig_overrides(point, slip_radius=0.5 * wheel_tests.WHEEL_RADIUS)
+
+
 def test_grousers_count_only_where_the_spacing_keeps_them() -> None:
     assert not wheel_tests.grousers_resolved(0.02)
     assert wheel_tests.grousers_resolved(0.01)

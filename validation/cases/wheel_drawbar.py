@@ -93,14 +93,23 @@ def setup(body_slip: str = "no_slip") -> dict[str, Any]:
 
 
 def rig_overrides(
-    point: Measured, travel_speed: float = TRAVEL_SPEED, drive_scale: float = 1.0
+    point: Measured,
+    travel_speed: float = TRAVEL_SPEED,
+    drive_scale: float = 1.0,
+    slip_radius: float = WHEEL_RADIUS,
 ) -> dict[str, Any]:
     """Rig fields for one slip: the bin, the load, the spin rate giving ``travel_speed``
     [m/s]. The drive covers ``drive_scale`` times 10 cm (DRIVE_S at TRAVEL_SPEED) at any speed,
     and DP is averaged over its last 6 cm (STEADY_S at TRAVEL_SPEED); the bin holds drives up
-    to ``MAX_DRIVE_SCALE``."""
+    to ``MAX_DRIVE_SCALE``. The measured slip holds at the radius ``slip_radius`` [m]: the
+    wheel's (the experiments' definition, and the rig's) or, for the simulated wheel, the
+    effective rim the soil meets (:func:`effective_radius`), where it spins faster."""
     if not 0.0 < drive_scale <= MAX_DRIVE_SCALE:
         raise ParameterError(f"drive_scale={drive_scale!r}; allowed: (0, {MAX_DRIVE_SCALE:g}]")
+    if not WHEEL_RADIUS <= slip_radius < 2.0 * WHEEL_RADIUS:
+        raise ParameterError(
+            f"slip_radius={slip_radius!r} m; allowed: [{WHEEL_RADIUS:g}, {2 * WHEEL_RADIUS:g})"
+        )
     rig = SingleWheelParams()
     spin_up = rig.settle_s + rig.ramp_s  # the rig's rest and ramp [s]
     stretch = TRAVEL_SPEED / travel_speed
@@ -108,8 +117,9 @@ def rig_overrides(
     return {
         **BIN,
         "mass": point.load_n / GRAVITY,
-        "slip": point.slip,
-        "omega": travel_speed / (WHEEL_RADIUS * (1.0 - point.slip)),
+        # the rig's slip is defined at the wheel's radius
+        "slip": 1.0 - slip_radius / WHEEL_RADIUS * (1.0 - point.slip),
+        "omega": travel_speed / (slip_radius * (1.0 - point.slip)),
         "duration_s": duration,
         "steady_start_s": duration - stretch * STEADY_S,
     }
@@ -201,6 +211,7 @@ def simulate(
     travel_speed: float = TRAVEL_SPEED,
     drive_scale: float = 1.0,
     on_sample: Callable[[CRMTerrain, float], None] | None = None,
+    slip_at_effective_rim: bool = False,
 ) -> dict[str, Any]:
     """Run the rig at one (wheel, slip); DP/W, sinkage and the drift of DP in the window.
 
@@ -209,10 +220,13 @@ def simulate(
     the carriage speed and ``drive_scale`` the drive's length in units of 10 cm (the
     ablation of ``scripts/wheel_ablation.py``); all are recorded with the result.
     ``on_sample`` is called with the terrain and the time [s] at every sample
-    (``run_single_wheel``)."""
+    (``run_single_wheel``). ``slip_at_effective_rim`` makes the measured slip hold at the
+    effective rim the soil meets rather than at the wheel's radius (:func:`rig_overrides`;
+    docs/validation.md §5.6)."""
     from rover_terrain_env.episode.rig import run_single_wheel
 
-    overrides = rig_overrides(point, travel_speed, drive_scale)
+    slip_radius = effective_radius(spacing) if slip_at_effective_rim else WHEEL_RADIUS
+    overrides = rig_overrides(point, travel_speed, drive_scale, slip_radius)
     result = run_single_wheel(
         wheel_design(point.wheel),
         spacing=spacing,
@@ -238,6 +252,7 @@ def simulate(
         "soil_overrides": dict(soil or {}),
         "travel_speed": travel_speed,
         "drive_scale": drive_scale,
+        "slip_radius_m": slip_radius,
         "status": result.status,
         "ratio": result.extra["drawbar_n"] / load,
         "ratio_first_half": float(np.mean(halves[0])) / load if halves[0].size else math.nan,
