@@ -14,8 +14,9 @@ sum of two parts:
 
 the pressure part (negative where the soil ahead of the wheel pushes it back) and the shear
 part (the traction). Over the same window it records the soil's surface along the wheel's
-path: the highest particle centre in 5 mm bins of x about the wheel's centre, over the
-strip the rim covers (|y - y_wheel| <= b/2). Writes ``<out>/<name>.json`` (bins, parts,
+path: the highest particle centre in bins of x about the wheel's centre one spacing wide
+(narrower bins would often miss the top layer), over the strip the rim covers
+(|y - y_wheel| <= b/2). Writes ``<out>/<name>.json`` (bins, parts,
 profile, the case's record) and a figure of every JSON in ``<out>`` (``--figure``, default
 ``<out>/rim_stress.png``). docs/traction.md §4 quotes them.
 
@@ -40,20 +41,20 @@ from validation.cases import wheel_drawbar, wheel_tests
 
 BIN_DEG = 10.0  # width of the angle bins [deg]
 EDGES = np.arange(-180.0, 180.0 + BIN_DEG, BIN_DEG)  # bin edges [deg]
-PROFILE_BIN = 0.005  # width of the surface profile's bins [m]
-#: bin edges of the surface profile, x - x_wheel [m] (+: ahead of the wheel)
-PROFILE_EDGES = np.arange(-0.15, 0.15 + 0.5 * PROFILE_BIN, PROFILE_BIN)
+PROFILE_REACH = 0.15  # the surface profile spans x - x_wheel in [-reach, reach] [m]
 
 
-def surface_profile(positions: np.ndarray, centre: np.ndarray, half_width: float) -> np.ndarray:
-    """Height [m] above ``centre`` of the highest particle centre in each bin of
-    PROFILE_EDGES (x - centre_x), over the strip |y - centre_y| <= ``half_width`` [m]; NaN
-    where a bin holds none. ``positions`` (n, 3) and ``centre`` (3,) [m], world frame."""
+def surface_profile(
+    positions: np.ndarray, centre: np.ndarray, half_width: float, edges: np.ndarray
+) -> np.ndarray:
+    """Height [m] above ``centre`` of the highest particle centre in each bin of ``edges``
+    (x - centre_x [m]), over the strip |y - centre_y| <= ``half_width`` [m]; NaN where a bin
+    holds none. ``positions`` (n, 3) and ``centre`` (3,) [m], world frame."""
     d = positions - centre
     strip = np.abs(d[:, 1]) <= half_width
-    index = np.digitize(d[strip, 0], PROFILE_EDGES) - 1
-    inside = (index >= 0) & (index < len(PROFILE_EDGES) - 1)
-    top = np.full(len(PROFILE_EDGES) - 1, -np.inf)
+    index = np.digitize(d[strip, 0], edges) - 1
+    inside = (index >= 0) & (index < len(edges) - 1)
+    top = np.full(len(edges) - 1, -np.inf)
     np.maximum.at(top, index[inside], d[strip, 2][inside])
     return np.where(np.isfinite(top), top, np.nan)
 
@@ -111,12 +112,15 @@ def main() -> None:
     profiles = []
     design = wheel_tests.wheel_design("smooth")
     width = design.w_r * design.r_o
+    bins = max(1, round(PROFILE_REACH / args.spacing))
+    edges = np.linspace(-bins * args.spacing, bins * args.spacing, 2 * bins + 1)
 
     def read(terrain: CRMTerrain, time: float) -> None:
         if time < steady_start:
             return
         markers, forces = terrain.marker_forces(0)
-        profiles.append(surface_profile(terrain.positions(), markers.mean(axis=0), 0.5 * width))
+        centre = markers.mean(axis=0)
+        profiles.append(surface_profile(terrain.positions(), centre, 0.5 * width, edges))
         parts_now = rim_components(markers, forces)
         theta = np.radians(parts_now["theta_deg"])
         parts["pressure"].append(float((-parts_now["pressure_n"] * np.sin(theta)).sum()))
@@ -155,7 +159,7 @@ def main() -> None:
         "dp_shear_over_w": float(np.mean(parts["shear"])) / point.load_n,
         "dp_over_w": record["ratio"],
         "sinkage_m": record["sinkage_m"],
-        "profile_x_m": (0.5 * (PROFILE_EDGES[:-1] + PROFILE_EDGES[1:])).tolist(),
+        "profile_x_m": (0.5 * (edges[:-1] + edges[1:])).tolist(),
         "profile_top_m": np.nanmean(np.asarray(profiles), axis=0).tolist(),
         "effective_radius_m": radius,
         "status": record["status"],
