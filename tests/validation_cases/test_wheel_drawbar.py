@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -133,6 +134,25 @@ def test_the_case_journals_each_run_and_a_rerun_simulates_none(monkeypatch, tmp_
     monkeypatch.setattr(wheel_drawbar, "simulate_press", no_simulation)
     second = runner(0.04, tmp_path, False)
     assert [c.measured for c in second.comparisons] == [c.measured for c in first.comparisons]
+    assert all(r["slip_radius_m"] == wheel_drawbar.effective_radius(0.04) for r in journal[1:])
+
+    # drives whose slip held at the wheel's radius are simulated again; the press is kept
+    path = tmp_path / "wheel_drawbar_d40mm.jsonl"
+    old = [
+        {**r, "slip_radius_m": wheel_tests.WHEEL_RADIUS} if r["kind"] == "drive" else r
+        for r in journal
+    ]
+    path.write_text("".join(json.dumps(r) + "\n" for r in old))
+    redriven = []
+
+    def drive_again(point, spacing, body_slip, slip_at_effective_rim=False):
+        redriven.append((point.slip, slip_at_effective_rim))
+        record = next(r for r in journal if r["kind"] == "drive" and r["slip"] == point.slip)
+        return {k: v for k, v in record.items() if k != "key"}
+
+    monkeypatch.setattr(wheel_drawbar, "simulate", drive_again)
+    runner(0.04, tmp_path, False)
+    assert redriven == [(p.slip, True) for p in wheel_tests.measured_points("smooth")]
 
     figure = wheel_report(tmp_path, tmp_path)
     assert figure.is_file()

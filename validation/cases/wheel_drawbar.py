@@ -382,7 +382,8 @@ def run(
 ) -> CaseResult:
     """Press the smooth wheel into the sand as the static tests did, drive it (and the grousered one
     where d0 keeps its grousers) at each measured slip, and compare sinkage and DP/W with the
-    experiments (docs/validation.md §5).
+    experiments (docs/validation.md §5). The slip holds at the effective rim the soil meets
+    (:func:`rig_overrides`), as the experiments' held at their wheel's surface.
 
     Each finished run is journaled in ``out_dir`` at once; a rerun takes the journaled runs
     from there and simulates only the missing ones. ``body_slip="free_slip"`` runs the
@@ -394,14 +395,21 @@ def run(
     points = [p for wheel in wheels for p in measured_points(wheel)]
     statics = static_points()
     suffix = "" if body_slip == "no_slip" else f"/{body_slip}"
-    jobs = [(f"press/d0={spacing:g}{suffix}", simulate_press, None)]
-    jobs += [(f"{p.wheel}/s={p.slip:g}/d0={spacing:g}{suffix}", simulate, p) for p in points]
+    jobs: list[tuple[str, Measured | None]] = [(f"press/d0={spacing:g}{suffix}", None)]
+    jobs += [(f"{p.wheel}/s={p.slip:g}/d0={spacing:g}{suffix}", p) for p in points]
     journal = out_dir / f"wheel_drawbar_d{spacing * 1000:g}mm.jsonl"
     done = {record["key"]: record for record in read_journal(journal)}
-    for key, simulation, what in tqdm(jobs, desc="runs", disable=not progress):
-        if key not in done or done[key].get("setup") != setup(body_slip):
-            arguments = (spacing, body_slip) if what is None else (what, spacing, body_slip)
-            done[key] = {"key": key, **simulation(*arguments)}
+    for key, what in tqdm(jobs, desc="runs", disable=not progress):
+        record = done.get(key)
+        stale = record is None or record.get("setup") != setup(body_slip)
+        if what is not None and not stale:  # a drive: its slip must hold at the effective rim
+            stale = record.get("slip_radius_m") != effective_radius(spacing)
+        if stale:
+            if what is None:
+                done[key] = {"key": key, **simulate_press(spacing, body_slip)}
+            else:
+                drive = simulate(what, spacing, body_slip, slip_at_effective_rim=True)
+                done[key] = {"key": key, **drive}
             append_record(journal, done[key])
     records = [done[key] for key, *_ in jobs]
     press, drives = records[0], records[1:]
