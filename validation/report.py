@@ -117,12 +117,14 @@ def _wheel_row(
 def wheel_report(folder: Path, out: Path) -> Path:
     """Figure ``out/wheel-drawbar.png`` and ``folder/wheel_drawbar.csv`` of every spacing's
     run journal in ``folder``: CSV rows per driven slip (DP/W, and sinkage [m]) and per
-    pressed load (sinkage [m]), each with the experiments' mean and band. A journal's later
-    record of a run replaces an earlier one (a run made again with other constants)."""
+    pressed load (sinkage [m]), each with the experiments' mean and band. Only runs made
+    with the case's present constants count (``wheel_drawbar.is_current``), the latest of
+    each."""
     runs = [
         r
         for path in sorted(folder.glob("wheel_drawbar_d*mm.jsonl"))
         for r in {record["key"]: record for record in read_journal(path)}.values()
+        if wheel_drawbar.is_current(r, r["body_slip"])
     ]
     drives = {
         (p.wheel, p.slip): p for w in ("smooth", "grouser") for p in wheel_tests.measured_points(w)

@@ -92,6 +92,15 @@ def setup(body_slip: str = "no_slip") -> dict[str, Any]:
     return json.loads(json.dumps(constants))
 
 
+def is_current(record: Mapping[str, Any], body_slip: str = "no_slip") -> bool:
+    """Whether a journaled run was made with this case's constants: the same :func:`setup`,
+    and for a drive the slip held at the effective rim."""
+    if record.get("setup") != setup(body_slip):
+        return False
+    slip_radius = record.get("slip_radius_m")
+    return record["kind"] != "drive" or slip_radius == effective_radius(record["spacing"])
+
+
 def rig_overrides(
     point: Measured,
     travel_speed: float = TRAVEL_SPEED,
@@ -400,11 +409,7 @@ def run(
     journal = out_dir / f"wheel_drawbar_d{spacing * 1000:g}mm.jsonl"
     done = {record["key"]: record for record in read_journal(journal)}
     for key, what in tqdm(jobs, desc="runs", disable=not progress):
-        record = done.get(key)
-        stale = record is None or record.get("setup") != setup(body_slip)
-        if what is not None and not stale:  # a drive: its slip must hold at the effective rim
-            stale = record.get("slip_radius_m") != effective_radius(spacing)
-        if stale:
+        if key not in done or not is_current(done[key], body_slip):
             if what is None:
                 done[key] = {"key": key, **simulate_press(spacing, body_slip)}
             else:
