@@ -8,7 +8,10 @@ stresses (above all the shear along it) must give. Against these, the simulated 
 split into its pressure and shear parts on the rim (``scripts/rim_stress.py``), and the
 shape of each simulated press: the stiffness dW/dz from 10 to 24 N and from 24 to 40 N (a
 hardening soil stiffens, a perfectly plastic one does not), for the case's bed at every
-spacing run and for the soil variants of ``scripts/wheel_ablation.py --press``.
+spacing run and for the soil variants of ``scripts/wheel_ablation.py --press``. Every drive
+and rim-stress run it reads holds the slip at the wheel's radius r_o, the ablation's datum
+(docs/validation.md §5.2), so that all beds compare at one datum; the presses do not depend
+on it.
 
 Writes ``compaction.json``, ``compaction.md`` (two tables) and a figure.
 
@@ -21,6 +24,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 from pathlib import Path
@@ -47,6 +51,7 @@ ABLATION_JOURNAL = Path("validation/results/wheel_ablation/journal.jsonl")
 RIM_STRESS = Path("validation/results/rim_stress")
 
 
+@functools.cache
 def sand_law() -> tuple[PressLaw, np.ndarray, np.ndarray, np.ndarray]:
     """The law fitted to the mean of the three static tests; with the loads [N], the mean
     sinkage [m] and the tests' standard deviation [m] at each load."""
@@ -66,8 +71,12 @@ def stiffness(sinkage_at_loads: list[float]) -> dict[str, float]:
     stretches between them, and their ratio (> 1: the soil stiffens as it is pressed)."""
     at = {load: 1e3 * z for load, z in zip(STIFFNESS_LOADS_N, sinkage_at_loads, strict=True)}
     low, mid, high = STIFFNESS_LOADS_N
-    first = (mid - low) / (at[mid] - at[low])
-    second = (high - mid) / (at[high] - at[mid])
+
+    def secant(lower: float, upper: float) -> float:
+        rise = at[upper] - at[lower]
+        return (upper - lower) / rise if rise > 0 else math.nan
+
+    first, second = secant(low, mid), secant(mid, high)
     return {
         **{f"sinkage_{load:g}N_mm": value for load, value in at.items()},
         "stiffness_low_n_per_mm": first,
@@ -76,8 +85,33 @@ def stiffness(sinkage_at_loads: list[float]) -> dict[str, float]:
     }
 
 
+def _at_wheel_radius(record: dict[str, Any]) -> bool:
+    """Whether a drive or rim-stress run held the slip at r_o (runs that do not record the
+    datum all did)."""
+    radius = record.get("slip_radius_m")
+    return radius is None or math.isclose(radius, wheel_tests.WHEEL_RADIUS)
+
+
+def _latest(records: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """A journal's presses of the no-slip rim and its drives at the wheel's radius, the
+    latest record of each key."""
+    kept = {}
+    for record in records:
+        if record.get("body_slip", "no_slip") != "no_slip":
+            continue
+        if record["kind"] == "press" or _at_wheel_radius(record):
+            kept[record["key"]] = record
+    return kept
+
+
+def _press(runs: dict[str, dict[str, Any]]) -> dict[str, Any] | None:
+    """The press among ``runs`` (:func:`_latest`), if it counts (status in PRESSED)."""
+    press = next((r for r in runs.values() if r["kind"] == "press"), None)
+    return press if press is not None and press["status"] in PRESSED else None
+
+
 def _drives(runs: dict[str, dict[str, Any]], prefix: str, spacing: float) -> dict[str, Any]:
-    """DP/W and driven sinkage [m] at each slip of SLIPS from the journal ``runs``."""
+    """DP/W and driven sinkage [m] at each slip of SLIPS from ``runs`` (:func:`_latest`)."""
     found = {}
     for slip in SLIPS:
         run = runs.get(f"{prefix}/s={slip:g}/d0={spacing:g}")
@@ -118,12 +152,13 @@ def model_rows() -> list[dict[str, Any]]:
     rim = {}
     for path in sorted(RIM_STRESS.glob("default-s*.json")):
         run = json.loads(path.read_text())
-        rim[(run["spacing"], run["slip"])] = run
+        if _at_wheel_radius(run):
+            rim[(run["spacing"], run["slip"])] = run
     rows = []
     for path in sorted(CASE_JOURNALS.glob("wheel_drawbar_d*mm.jsonl")):
-        runs = {record["key"]: record for record in read_journal(path)}
-        press = next((r for r in runs.values() if r["kind"] == "press"), None)
-        if press is None or press["status"] not in PRESSED:
+        runs = _latest(read_journal(path))
+        press = _press(runs)
+        if press is None:
             continue
         spacing = press["spacing"]
         row = {
@@ -138,11 +173,7 @@ def model_rows() -> list[dict[str, Any]]:
                 row[f"s={slip:g}"]["rim_pressure_over_w"] = -measured["dp_pressure_over_w"]
                 row[f"s={slip:g}"]["rim_shear_over_w"] = measured["dp_shear_over_w"]
         rows.append(row)
-    runs = (
-        {record["key"]: record for record in read_journal(ABLATION_JOURNAL)}
-        if ABLATION_JOURNAL.exists()
-        else {}
-    )
+    runs = _latest(read_journal(ABLATION_JOURNAL)) if ABLATION_JOURNAL.exists() else {}
     for press in runs.values():
         if press["kind"] != "press" or press["status"] not in PRESSED:
             continue
@@ -246,8 +277,8 @@ def figure(models: list[dict[str, Any]], path: Path) -> None:
     ]
     press_ax.plot(1e3 * depths, fitted, "k--", lw=1, label=f"Bekker's law, n = {law.exponent:.2f}")
     for index, path_ in enumerate(sorted(CASE_JOURNALS.glob("wheel_drawbar_d*mm.jsonl"))):
-        press = next((r for r in read_journal(path_)[::-1] if r["kind"] == "press"), None)
-        if press is None or press["status"] != "ok":
+        press = _press(_latest(read_journal(path_)))
+        if press is None:
             continue
         press_ax.plot(
             1e3 * np.asarray(press["sinkage_m"]),

@@ -141,7 +141,7 @@ def main() -> None:
     samples = len(parts["pressure"])
     if samples == 0:
         raise SystemExit(f"{args.name}: the drive ended ({record['status']}) before its window")
-    radius = design.r_o + 0.5 * args.spacing
+    radius = wheel_drawbar.effective_radius(args.spacing)
     area = math.radians(BIN_DEG) * radius * width
     result = {
         "name": args.name,
@@ -160,7 +160,9 @@ def main() -> None:
         "dp_over_w": record["ratio"],
         "sinkage_m": record["sinkage_m"],
         "profile_x_m": (0.5 * (edges[:-1] + edges[1:])).tolist(),
-        "profile_top_m": np.nanmean(np.asarray(profiles), axis=0).tolist(),
+        "profile_top_m": [
+            None if np.isnan(top) else float(top) for top in _mean_profile(np.asarray(profiles))
+        ],
         "effective_radius_m": radius,
         "status": record["status"],
     }
@@ -214,12 +216,22 @@ def figure(out: Path, path: Path) -> None:
     plt.close(fig)
 
 
+def _mean_profile(profiles: np.ndarray) -> np.ndarray:
+    """The mean over the samples (rows) of each bin's height, NaN where no sample saw a
+    particle."""
+    seen = np.isfinite(profiles)
+    total = np.where(seen, profiles, 0.0).sum(axis=0)
+    counts = seen.sum(axis=0)
+    return np.divide(total, counts, out=np.full(total.shape, np.nan), where=counts > 0)
+
+
 def plot_profile(axis, run: dict, color: str) -> None:
     """One run's mean surface along the path (top particle centre + d0/2) and its effective
     rim, in mm above the undisturbed surface."""
-    surface = run["sinkage_m"] - run["effective_radius_m"]  # below the wheel's centre
+    surface = run["sinkage_m"] - run["effective_radius_m"]  # its height over the wheel centre
     x = 1e3 * np.asarray(run["profile_x_m"])
-    top = 1e3 * (np.asarray(run["profile_top_m"]) + 0.5 * run["spacing"] - surface)
+    heights = np.array([np.nan if h is None else h for h in run["profile_top_m"]])
+    top = 1e3 * (heights + 0.5 * run["spacing"] - surface)
     axis.plot(x, top, "-", color=color, lw=1)
     angle = np.linspace(0.0, 2.0 * np.pi, 200)
     radius = 1e3 * run["effective_radius_m"]

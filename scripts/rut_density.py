@@ -63,6 +63,7 @@ def main() -> None:
     record = wheel_drawbar.simulate(
         points[args.slip],
         args.spacing,
+        slip_at_effective_rim=False,  # the ablation's datum, whose variants it inspects
         settings={"density_reset": False},
         soil=soil,
         on_sample=read,

@@ -184,6 +184,7 @@ def main() -> None:
             record = wheel_drawbar.simulate(
                 points[slip],
                 args.spacing,
+                slip_at_effective_rim=False,  # the rig's datum, the same for every variant
                 settings=variant.settings,
                 soil=variant.soil,
                 travel_speed=variant.travel_speed,

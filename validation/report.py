@@ -124,7 +124,7 @@ def wheel_report(folder: Path, out: Path) -> Path:
         r
         for path in sorted(folder.glob("wheel_drawbar_d*mm.jsonl"))
         for r in {record["key"]: record for record in read_journal(path)}.values()
-        if wheel_drawbar.is_current(r, r["body_slip"])
+        if wheel_drawbar.is_current(r, r.get("body_slip", "no_slip"))
     ]
     drives = {
         (p.wheel, p.slip): p for w in ("smooth", "grouser") for p in wheel_tests.measured_points(w)

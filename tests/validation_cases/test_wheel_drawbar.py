@@ -145,7 +145,7 @@ def test_the_case_journals_each_run_and_a_rerun_simulates_none(monkeypatch, tmp_
     path.write_text("".join(json.dumps(r) + "\n" for r in old))
     redriven = []
 
-    def drive_again(point, spacing, body_slip, slip_at_effective_rim=False):
+    def drive_again(point, spacing, body_slip, *, slip_at_effective_rim):
         redriven.append((point.slip, slip_at_effective_rim))
         record = next(r for r in journal if r["kind"] == "drive" and r["slip"] == point.slip)
         return {k: v for k, v in record.items() if k != "key"}

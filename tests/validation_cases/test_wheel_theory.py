@@ -19,17 +19,24 @@ def test_a_constant_pressure_is_carried_over_the_chord() -> None:
     assert static_load(law, depth, RADIUS, WIDTH) == pytest.approx(5.0e3 * chord * WIDTH, rel=1e-9)
 
 
-def test_a_shallow_linear_press_follows_bekkers_closed_form() -> None:
-    """n = 1 and z << r: the parabolic rim gives W = (4/3) b k z sqrt(2 r z); the circle's
-    correction is of order z / r (here 0.2 %)."""
+@pytest.mark.parametrize("depth", [0.0005, 0.01, 0.03])
+def test_a_linear_press_follows_its_closed_form(depth: float) -> None:
+    """n = 1: W = 2 b k [(z - r) x0 + (x0 sqrt(r^2 - x0^2) + r^2 asin(x0 / r)) / 2] exactly,
+    x0 the half chord; Bekker's shallow form (4/3) b k z sqrt(2 r z) only as z / r -> 0."""
     law = PressLaw(2.0e6, 1.0)
-    depth = 0.5e-3
-    closed = 4.0 / 3.0 * WIDTH * law.modulus * depth * math.sqrt(2.0 * RADIUS * depth)
-    assert static_load(law, depth, RADIUS, WIDTH) == pytest.approx(closed, rel=5e-3)
+    x0 = math.sqrt(RADIUS**2 - (RADIUS - depth) ** 2)
+    segment = x0 * math.sqrt(RADIUS**2 - x0**2) + RADIUS**2 * math.asin(x0 / RADIUS)
+    exact = 2.0 * WIDTH * law.modulus * ((depth - RADIUS) * x0 + 0.5 * segment)
+    assert static_load(law, depth, RADIUS, WIDTH) == pytest.approx(exact, rel=1e-9)
+    shallow = 4.0 / 3.0 * WIDTH * law.modulus * depth * math.sqrt(2.0 * RADIUS * depth)
+    assert exact == pytest.approx(shallow, rel=depth / RADIUS)
 
 
-def test_nothing_is_carried_above_the_surface() -> None:
+def test_nothing_is_carried_above_the_surface_and_nothing_below_the_axle() -> None:
     assert static_load(PressLaw(1.0e6, 1.0), -0.001, RADIUS, WIDTH) == 0.0
+    assert PressLaw(5.0e3, 0.0).pressure(0.0) == 0.0
+    with pytest.raises(ValueError, match="at most the radius"):
+        static_load(PressLaw(1.0e6, 1.0), 1.5 * RADIUS, RADIUS, WIDTH)
 
 
 @pytest.mark.parametrize("exponent", [0.1, 1.3])

@@ -97,8 +97,12 @@ def is_current(record: Mapping[str, Any], body_slip: str = "no_slip") -> bool:
     and for a drive the slip held at the effective rim."""
     if record.get("setup") != setup(body_slip):
         return False
+    if record.get("kind") != "drive":
+        return True
     slip_radius = record.get("slip_radius_m")
-    return record["kind"] != "drive" or slip_radius == effective_radius(record["spacing"])
+    return slip_radius is not None and math.isclose(
+        slip_radius, effective_radius(record["spacing"])
+    )
 
 
 def rig_overrides(
@@ -215,12 +219,13 @@ def simulate(
     point: Measured,
     spacing: float,
     body_slip: str = "no_slip",
+    *,
+    slip_at_effective_rim: bool,
     settings: Mapping[str, Any] | None = None,
     soil: Mapping[str, float] | None = None,
     travel_speed: float = TRAVEL_SPEED,
     drive_scale: float = 1.0,
     on_sample: Callable[[CRMTerrain, float], None] | None = None,
-    slip_at_effective_rim: bool = False,
 ) -> dict[str, Any]:
     """Run the rig at one (wheel, slip); DP/W, sinkage and the drift of DP in the window.
 
@@ -229,9 +234,9 @@ def simulate(
     the carriage speed and ``drive_scale`` the drive's length in units of 10 cm (the
     ablation of ``scripts/wheel_ablation.py``); all are recorded with the result.
     ``on_sample`` is called with the terrain and the time [s] at every sample
-    (``run_single_wheel``). ``slip_at_effective_rim`` makes the measured slip hold at the
-    effective rim the soil meets rather than at the wheel's radius (:func:`rig_overrides`;
-    docs/validation.md §5.6)."""
+    (``run_single_wheel``). ``slip_at_effective_rim`` says where the measured slip holds: at
+    the effective rim the soil meets (the case's datum) or at the wheel's radius (the rig's,
+    and the ablation's; :func:`rig_overrides`, docs/validation.md §5.2)."""
     from rover_terrain_env.episode.rig import run_single_wheel
 
     slip_radius = effective_radius(spacing) if slip_at_effective_rim else WHEEL_RADIUS

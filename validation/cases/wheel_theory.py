@@ -35,8 +35,8 @@ class PressLaw:
     rms_log_error: float = 0.0
 
     def pressure(self, depth: float) -> float:
-        """p [Pa] of soil pressed to ``depth`` [m] (0 above the surface)."""
-        return self.modulus * max(depth, 0.0) ** self.exponent
+        """p [Pa] of soil pressed to ``depth`` [m] (0 at and above the surface)."""
+        return self.modulus * depth**self.exponent if depth > 0.0 else 0.0
 
     def compaction_resistance(self, rut_depth: float, width: float) -> float:
         """R_c [N] of a wheel of ``width`` [m] leaving a rut ``rut_depth`` [m] deep."""
@@ -46,12 +46,13 @@ class PressLaw:
 
 def static_load(law: PressLaw, depth: float, radius: float, width: float) -> float:
     """W_s [N] of a rigid wheel (``radius``, ``width`` [m]) pressed ``depth`` [m] into soil
-    with the pressure-sinkage law ``law``."""
+    with the pressure-sinkage law ``law``; ``depth`` at most ``radius``."""
     from scipy.integrate import quad
 
+    if depth > radius:
+        raise ValueError(f"depth={depth!r} m; allowed: at most the radius {radius!r} m")
     if depth <= 0.0:
         return 0.0
-    depth = min(depth, radius)
     half_chord = math.sqrt(radius**2 - (radius - depth) ** 2)
 
     def pressure_at(x: float) -> float:
@@ -66,7 +67,7 @@ def fit_press_law(
 ) -> PressLaw:
     """The law whose :func:`static_load` fits the press points (``sinkage`` [m] > 0,
     ``load`` [N] > 0, equal lengths, at least two) best in log(load), the exponent kept in
-    [-0.5, 3]."""
+    [0, 3]. The fit weighs errors in load; a press's measured scatter is in sinkage."""
     from scipy.optimize import least_squares
 
     z = np.asarray(sinkage, dtype=float)
@@ -87,7 +88,7 @@ def fit_press_law(
     middle = z.size // 2
     start_k = w[middle] / (4.0 / 3.0 * width * z[middle] * math.sqrt(2.0 * radius * z[middle]))
     solution = least_squares(
-        residuals, [math.log(start_k), 1.0], bounds=([-np.inf, -0.5], [np.inf, 3.0])
+        residuals, [math.log(start_k), 1.0], bounds=([-np.inf, 0.0], [np.inf, 3.0])
     )
     rms = float(np.sqrt(np.mean(solution.fun**2)))
     return PressLaw(math.exp(solution.x[0]), float(solution.x[1]), rms)
