@@ -110,8 +110,7 @@ def main() -> None:
     sums = {"pressure_n": np.zeros(nbins), "shear_n": np.zeros(nbins)}
     parts = {"pressure": [], "shear": []}
     profiles = []
-    design = wheel_tests.wheel_design("smooth")
-    width = design.w_r * design.r_o
+    width = wheel_tests.wheel_design("smooth").width
     bins = max(1, round(PROFILE_REACH / args.spacing))
     edges = np.linspace(-bins * args.spacing, bins * args.spacing, 2 * bins + 1)
 

@@ -125,7 +125,7 @@ def at_target_fidelity(trials: pd.DataFrame, config: Mapping | None) -> pd.DataF
     rows only."""
     if not config or not config.get("fidelities"):
         return trials
-    return trials[np.isclose(trials["spacing"], config["spacing"])]
+    return trials[np.isclose(trials["spacing"], target_spacing(trials, config))]
 
 
 class TrialStore:
