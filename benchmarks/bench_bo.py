@@ -14,7 +14,7 @@ when given. Data are synthetic: ``n`` uniform points in ``[0, 1]^d`` with
   ``refit_interval`` k (observations between refits at n); ``seconds_per_candidate`` is the
   amortized ``(refit_s + (k - 1) condition_s) / k`` and ``max_seconds`` the refit call.
 
-Example: ``python benchmarks/bench_bo.py --n 3000 --dims 8 --json bo.jsonl``. The issue's
+Example: ``python benchmarks/bench_bo.py --n 3000 --dims 8 --json bo.jsonl``. The
 target: at most 5 s per candidate at n = 3000 in 8-D on a 2-core CPU. ``cpu_*`` fields are
 CPU seconds of this process (all threads): on a shared, oversubscribed machine they bound what
 the wall time would be on dedicated cores (wall >= cpu / threads), unlike the wall times.

@@ -1,4 +1,4 @@
-"""``rover-crm simulate``: the issue-4 contract (options, JSON keys, exit code 2 on bad input)."""
+"""``rover-crm simulate``: its options, the keys of its JSON result and exit code 2 on bad input."""
 
 import json
 import subprocess

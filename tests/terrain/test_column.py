@@ -87,7 +87,7 @@ def test_runout_converges_with_refinement(collapse_2cm):
     """The final mean particle radius R changes less from 3 cm to 2 cm than from 4 cm to
     3 cm: |R(3) - R(2)| < |R(4) - R(3)|.
 
-    This is the refinement study of the issue one step coarser (4 -> 3 -> 2 cm instead of
+    This is the validation case's refinement study one step coarser (4 -> 3 -> 2 cm instead of
     3 -> 2 -> 1.5 cm) to keep CI short. The mean radius averages over all particles, so its
     run-to-run noise is far below the differences measured (1.2e-2 m and 1e-3 m).
     """
