@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from validation.cases import wheel_drawbar, wheel_tests
-from validation.journal import append_record, read_journal
+from validation.journal import append_record, latest_records
 
 #: the slips run per variant: the two with the largest deficit and the top of the range
 SLIPS = (0.0, 0.231, 0.9)
@@ -164,7 +164,7 @@ def main() -> None:
     journal = out / "journal.jsonl"
     wanted = {name.strip() for name in args.only.split(",") if name.strip()}
     points = {p.slip: p for p in wheel_tests.measured_points("smooth")}
-    done = {row["key"]: row for row in read_journal(journal)}
+    done = latest_records(journal)
     slips = [None] if args.press else SLIPS
     todo = [
         (variant, slip)

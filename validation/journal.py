@@ -18,6 +18,12 @@ def read_journal(path: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
+def latest_records(path: Path) -> dict[str, dict[str, Any]]:
+    """The latest record of each ``key`` in the journal at ``path`` (a rerun appends a newer
+    record under the same key)."""
+    return {record["key"]: record for record in read_journal(path)}
+
+
 def finished_keys(path: Path) -> set[str]:
     """The ``key`` of every record already in the journal."""
     return {record["key"] for record in read_journal(path)}

@@ -17,7 +17,7 @@ from typing import Any
 from validation.cases import column_laws, wheel_drawbar, wheel_tests
 from validation.cases.column_collapse import LAWS
 from validation.figures import law_panels
-from validation.journal import read_journal
+from validation.journal import latest_records, read_journal
 
 
 def geometry_figure(records: list[dict[str, Any]], geometry: str, out: Path) -> Path:
@@ -123,7 +123,7 @@ def wheel_report(folder: Path, out: Path) -> Path:
     runs = [
         r
         for path in sorted(folder.glob("wheel_drawbar_d*mm.jsonl"))
-        for r in {record["key"]: record for record in read_journal(path)}.values()
+        for r in latest_records(path).values()
         if wheel_drawbar.is_current(r, r.get("body_slip", "no_slip"))
     ]
     drives = {

@@ -9,7 +9,7 @@ import pytest
 
 from validation.cases import at_rest, bearing_theory, column_laws
 from validation.deposit import measure_deposit
-from validation.journal import append_record, finished_keys, read_journal
+from validation.journal import append_record, finished_keys, latest_records, read_journal
 
 
 def lattice_cone(radius: float, height: float, spacing: float) -> np.ndarray:
@@ -101,5 +101,7 @@ def test_the_journal_keeps_finished_runs(tmp_path) -> None:
     append_record(journal, {"key": "b", "value": 2})
     assert finished_keys(journal) == {"a", "b"}
     assert [r["value"] for r in read_journal(journal)] == [1, 2]
+    append_record(journal, {"key": "a", "value": 3})
+    assert {k: r["value"] for k, r in latest_records(journal).items()} == {"a": 3, "b": 2}
     with pytest.raises(ValueError):
         append_record(journal, {"value": 3})

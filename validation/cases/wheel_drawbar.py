@@ -41,7 +41,7 @@ from validation.cases.wheel_tests import (
     wheel_design,
 )
 from validation.figures import save
-from validation.journal import append_record, read_journal
+from validation.journal import append_record, latest_records
 from validation.result import CaseResult, Comparison
 
 if TYPE_CHECKING:
@@ -412,7 +412,7 @@ def run(
     jobs: list[tuple[str, Measured | None]] = [(f"press/d0={spacing:g}{suffix}", None)]
     jobs += [(f"{p.wheel}/s={p.slip:g}/d0={spacing:g}{suffix}", p) for p in points]
     journal = out_dir / f"wheel_drawbar_d{spacing * 1000:g}mm.jsonl"
-    done = {record["key"]: record for record in read_journal(journal)}
+    done = latest_records(journal)
     for key, what in tqdm(jobs, desc="runs", disable=not progress):
         if key not in done or not is_current(done[key], body_slip):
             if what is None:
