@@ -21,6 +21,7 @@ Usage::
 
     python benchmarks/bench_fidelity.py                # run (resumes)
     python benchmarks/bench_fidelity.py --report       # tables and figure
+    python benchmarks/bench_fidelity.py --scenarios pull --designs centre   # one design's share
 """
 
 from __future__ import annotations
@@ -69,20 +70,26 @@ def plan(
     spacings: Sequence[float],
     fine_spacings: Sequence[float],
     scenarios: Sequence[str] = SCENARIOS,
+    selected: Sequence[str] | None = None,
 ) -> Iterator[tuple]:
     """(design name, scenario, spacing) in run order: coarse to fine, then the fine levels.
 
     ``scenarios`` keeps only those scenarios, so that one scenario's level can be completed
-    before the other's.
+    before the other's; ``selected`` keeps only those designs (None: all), so that two
+    processes can share one level's episodes without running the same one twice.
     """
     names = list(designs())
+    fine_names = names[:FINE_DESIGNS]
+    if selected is not None:
+        names = [name for name in names if name in selected]
+        fine_names = [name for name in fine_names if name in selected]
     for spacing in sorted(spacings, reverse=True):
         for name in names:
             for scenario in SCENARIOS:
                 if scenario in scenarios:
                     yield name, scenario, spacing
     for spacing in sorted(fine_spacings, reverse=True):
-        for name in names[:FINE_DESIGNS]:
+        for name in fine_names:
             for scenario in FINE_SCENARIOS:
                 if scenario in scenarios:
                     yield name, scenario, spacing
@@ -110,7 +117,9 @@ def run(args: argparse.Namespace) -> None:
     journal = args.out / "journal.jsonl"
     done = {(r["design_name"], r["scenario"], r["spacing"]) for r in read_journal(journal)}
     todo = [
-        key for key in plan(args.spacings, args.fine_spacings, args.scenarios) if key not in done
+        key
+        for key in plan(args.spacings, args.fine_spacings, args.scenarios, args.designs)
+        if key not in done
     ]
     table = designs()
     reference = Reference(args.arch)
@@ -328,9 +337,18 @@ def main(argv: Sequence[str] | None = None) -> None:
         choices=SCENARIOS,
         help="run only these scenarios (the report always covers the whole journal)",
     )
+    parser.add_argument(
+        "--designs",
+        nargs="+",
+        metavar="NAME",
+        help="run only these designs (names as in the journal; default: all)",
+    )
     parser.add_argument("--arch", default="cpu", choices=["cpu", "cuda", "auto"])
     parser.add_argument("--report", action="store_true", help="summarize the journal, run none")
     args = parser.parse_args(argv)
+    unknown = sorted(set(args.designs or ()) - set(designs()))
+    if unknown:
+        parser.error(f"--designs: unknown {unknown}; choose from {list(designs())}")
     args.out.mkdir(parents=True, exist_ok=True)
     if not args.report:
         run(args)
