@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rover_terrain_env.terrain import CRMTerrain, Soil
+from rover_terrain_env.terrain import Soil
 from validation.cases import bearing_theory
-from validation.cases.pressing import press_down
+from validation.cases.pressing import press_down, settled_bed
 from validation.figures import save
 from validation.result import CaseResult, Comparison
 
@@ -47,27 +47,19 @@ def plate_markers(width: float, spacing: float) -> np.ndarray:
 
 def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.ndarray | float]:
     """Settle the bed and push the plate; penetration s [m] and pressure q [Pa] series."""
-    terrain = CRMTerrain(soil=soil, spacing=spacing, arch="auto")
-    terrain.add_soil_box((0.0, 0.0, 0.0), (BED, BED, DEPTH))
-    terrain.add_container((0.0, 0.0, 0.0), (BED, BED, DEPTH + 2 * spacing))
     markers = plate_markers(PLATE_WIDTH, spacing)
     width = round(PLATE_WIDTH / spacing) * spacing
-    plate = terrain.add_body(markers)
-    centre = 0.5 * BED
-    parked = (centre, centre, DEPTH + 0.3)
-    terrain.set_body_state(plate, parked, (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
-    terrain.settle(SETTLE_S, damping=DAMPING)
-    surface = float(terrain.positions()[:, 2].max()) + 0.5 * spacing
-    base = surface + 0.5 * spacing + 0.25 * spacing  # lowest marker layer, a gap above contact
+    bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING)
+    base = bed.surface + 0.5 * spacing + 0.25 * spacing  # lowest marker layer, a gap above contact
     duration = (TRAVEL * width + 0.75 * spacing) / SPEED
     heights, forces = press_down(
-        terrain, plate, (centre, centre), base, SPEED, duration, progress=progress
+        bed.terrain, bed.body, bed.centre_xy, base, SPEED, duration, progress=progress
     )
     return {
-        "s": surface - (heights - 0.5 * spacing),
+        "s": bed.surface - (heights - 0.5 * spacing),
         "q": forces / width**2,
         "width": width,
-        "surface": surface,
+        "surface": bed.surface,
     }
 
 

@@ -1,19 +1,75 @@
 """Pressing a rigid body straight down into a settled bed at a constant speed.
 
-Shared by the plate of the bearing-capacity case (docs/validation.md §4) and the wheel at rest
-of the wheel-drawbar case (§5): the body's frame origin moves down at ``speed`` from
-``start_z`` while the terrain steps, and the soil's vertical force on the body is read after
-every step.
+Shared by the plate and the cylinder of the bearing-capacity cases (docs/validation.md §4) and
+the wheel at rest of the wheel-drawbar case (§5): :func:`settled_bed` fills a container with
+soil, parks the body above it and lets the bed settle; :func:`press_down` then moves the body's
+frame origin down at ``speed`` while the terrain steps, and reads the soil's vertical force on
+the body after every step.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from rover_terrain_env.progress import progress_bar
-from rover_terrain_env.terrain import CRMTerrain
+from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
+
+PARKING_HEIGHT = 0.3  # height of the body's origin above the bed while it settles [m]
+
+
+@dataclass
+class SettledBed:
+    """A settled bed with a body parked above its centre.
+
+    Attributes:
+        terrain: the terrain, settled.
+        body: the body's id.
+        centre_xy: (x, y) of the bed's centre [m], where the body is pressed.
+        surface: height of the settled surface, the top particle centres plus d0 / 2 [m].
+    """
+
+    terrain: CRMTerrain
+    body: int
+    centre_xy: tuple[float, float]
+    surface: float
+
+
+def settled_bed(
+    soil: Soil,
+    spacing: float,
+    bed: Sequence[float],
+    markers: np.ndarray,
+    settle_s: float,
+    damping: float,
+    settings: SPHSettings | None = None,
+) -> SettledBed:
+    """Fill a container with a box of soil, park a body of ``markers`` above its centre and
+    let the bed settle under gravity.
+
+    Args:
+        soil: the bed's material.
+        spacing: particle spacing d0 [m].
+        bed: (length x, width y, depth z) of the soil box [m], its corner at the origin; the
+            container's walls rise two spacings above it.
+        markers: the body's BCE markers in its frame [m], shape (n, 3).
+        settle_s: settling time [s].
+        damping: velocity damping while settling [1/s].
+        settings: terrain numerics (None: the solver's defaults).
+    """
+    length, width, depth = bed
+    terrain = CRMTerrain(soil=soil, spacing=spacing, settings=settings, arch="auto")
+    terrain.add_soil_box((0.0, 0.0, 0.0), (length, width, depth))
+    terrain.add_container((0.0, 0.0, 0.0), (length, width, depth + 2 * spacing))
+    body = terrain.add_body(markers)
+    centre = (0.5 * length, 0.5 * width)
+    parked = (*centre, depth + PARKING_HEIGHT)
+    terrain.set_body_state(body, parked, (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
+    terrain.settle(settle_s, damping=damping)
+    surface = float(terrain.positions()[:, 2].max()) + 0.5 * spacing
+    return SettledBed(terrain, body, centre, surface)
 
 
 def press_down(

@@ -24,7 +24,7 @@ import numpy as np
 from rover_terrain_env.scenarios.single_wheel import SingleWheelParams
 from rover_terrain_env.terrain import SPHSettings
 from rover_terrain_env.validation import ParameterError
-from validation.cases.pressing import press_down
+from validation.cases.pressing import press_down, settled_bed
 from validation.cases.wheel_tests import (
     BAND_SD,
     SOURCE,
@@ -161,37 +161,31 @@ def simulate_press(
     bottom of the effective rim (:func:`effective_radius`); the press starts with it a quarter
     spacing above the surface. The force is smoothed over ``FORCE_SMOOTHING`` steps before the
     first crossing of each load is taken, as the experiments' processing smooths theirs."""
-    from rover_terrain_env.terrain import CRMTerrain
     from rover_terrain_env.vehicle import wheel_markers
 
     started = time.perf_counter()
-    length, width, depth = PRESS_BED
-    terrain = CRMTerrain(
-        soil=sand(**(soil or {})),
-        spacing=spacing,
-        settings=_settings(body_slip, **(settings or {})),
-        arch="auto",
+    bed = settled_bed(
+        sand(**(soil or {})),
+        spacing,
+        PRESS_BED,
+        wheel_markers(wheel_design("smooth"), spacing),
+        SETTLE_S,
+        SETTLE_DAMPING,
+        _settings(body_slip, **(settings or {})),
     )
-    terrain.add_soil_box((0.0, 0.0, 0.0), PRESS_BED)
-    terrain.add_container((0.0, 0.0, 0.0), (length, width, depth + 2 * spacing))
-    body = terrain.add_body(wheel_markers(wheel_design("smooth"), spacing))
-    centre = (0.5 * length, 0.5 * width)
-    terrain.set_body_state(body, (*centre, depth + 0.3), (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
-    terrain.settle(SETTLE_S, damping=SETTLE_DAMPING)
-    surface = float(terrain.positions()[:, 2].max()) + 0.5 * spacing
     radius = effective_radius(spacing)
-    start_z = surface + radius + 0.25 * spacing
+    start_z = bed.surface + radius + 0.25 * spacing
     duration = (PRESS_DEPTH + 0.25 * spacing) / PRESS_SPEED
     heights, forces = press_down(
-        terrain,
-        body,
-        centre,
+        bed.terrain,
+        bed.body,
+        bed.centre_xy,
         start_z,
         PRESS_SPEED,
         duration,
         max_force=1.1 * max(STATIC_COMPARED_N),
     )
-    sinkage = surface - (heights - radius)
+    sinkage = bed.surface - (heights - radius)
     smooth = np.convolve(forces, np.ones(FORCE_SMOOTHING) / FORCE_SMOOTHING, mode="same")
     carried = [
         float(sinkage[np.argmax(smooth >= load)]) if np.any(smooth >= load) else math.nan
@@ -208,7 +202,7 @@ def simulate_press(
         "soil_overrides": dict(soil or {}),
         "status": "ok" if np.all(np.isfinite(carried)) else "short",
         "sinkage_at_loads_m": carried,
-        "formula_set": terrain.settings.formula_set,
+        "formula_set": bed.terrain.settings.formula_set,
         "wall_s": time.perf_counter() - started,
         "sinkage_m": sinkage[::every].round(5).tolist(),
         "force_n": forces[::every].round(3).tolist(),
