@@ -69,6 +69,12 @@ CASES: dict[str, Case] = {
             "pressure under a square plate vs Meyerhof, Hansen and Vesic q_u",
         ),
         Case(
+            "cylinder-penetration",
+            "validation.cases.cylinder_penetration",
+            "run",
+            "load of a 4-inch cylinder pushed into loose crushed scoria vs Bendix 1968 test 95",
+        ),
+        Case(
             "wheel-drawbar",
             "validation.cases.wheel_drawbar",
             "run",

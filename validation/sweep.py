@@ -41,8 +41,16 @@ PLANS: dict[str, list[tuple[str, float, float, str]]] = {
 }
 #: plan name -> list of (case name, spacing [m], keyword arguments of the case's run)
 CASE_PLANS: dict[str, list[tuple[str, float, dict[str, str]]]] = {
-    "cases-2cm": [("k0", 0.02, {}), ("bearing-capacity", 0.02, {})],
-    "cases-1cm": [("k0", 0.01, {}), ("bearing-capacity", 0.01, {})],
+    "cases-2cm": [
+        ("k0", 0.02, {}),
+        ("bearing-capacity", 0.02, {}),
+        ("cylinder-penetration", 0.02, {}),
+    ],
+    "cases-1cm": [
+        ("k0", 0.01, {}),
+        ("bearing-capacity", 0.01, {}),
+        ("cylinder-penetration", 0.01, {}),
+    ],
     "wheel-2cm": [("wheel-drawbar", 0.02, {})],
     "wheel-2cm-frictionless": [("wheel-drawbar", 0.02, {"body_slip": "free_slip"})],
     "wheel-1.5cm": [("wheel-drawbar", 0.015, {})],

@@ -1,0 +1,163 @@
+"""Case: a flat cylinder pushed into loose crushed scoria, against Bendix's measured load
+(docs/validation.md §4.4).
+
+The bed is the soil No. 1 of :mod:`validation.cases.cylinder_tests` (density, friction angle
+and grain size from the report), ``BED`` in plan and ``DEPTH`` deep in a container, settled
+first. A solid rod of BCE markers with test 95's diameter then starts a quarter spacing above
+contact and moves down at ``SPEED`` to ``TRAVEL``. The load is the soil's vertical force on the
+rod, scaled from the markers' cross-section (a whole number of d0 x d0 cells) to the
+cylinder's; it is compared with the measured load at each depth of ``COMPARED_DEPTHS``, as the
+mean over one spacing of penetration around that depth.
+
+The friction coefficient is mu = tan(phi) of the report's direct-shear angle: in steady shear
+along a plane, as in the shear box, the cone mobilises tau / sigma_n = mu
+(docs/terrain.md §5.5). The bed is the bin's width square (the report's standard bin is
+18 x 36 inches in plan); it is shallower than the bin, which is deep enough that its floor is
+more than two diameters below the rod at the end.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rover_terrain_env.terrain import Soil
+from validation.cases import cylinder_tests as tests
+from validation.cases.pressing import press_down, settled_bed
+from validation.figures import save
+from validation.result import CaseResult, Comparison
+
+BED = 18 * 0.0254  # side of the square bed: the standard bin's width [m]
+DEPTH = 0.35  # bed depth [m]
+SPEED = 0.05  # downward speed of the rod [m/s] (the test: 1 inch/min)
+TRAVEL = 0.125  # final penetration [m]
+ROD_LENGTH = 0.2  # length of the marker rod [m]: above the surface at the final penetration
+COMPARED_DEPTHS = (0.025, 0.05, 0.075, 0.1)  # penetrations compared with the test [m]
+SETTLE_S, DAMPING = 0.3, 20.0  # bed settling time [s] and damping [1/s]
+
+
+def scoria(density: float = tests.SOIL_DENSITY) -> Soil:
+    """The model of soil No. 1: the report's density [kg/m^3], mu = tan of its direct-shear
+    angle, no cohesion, its D50 as the grain diameter, the package's default elasticity."""
+    mu = math.tan(math.radians(tests.SOIL_FRICTION_DEG))
+    return Soil(rho=density, mu_s=mu, mu_2=mu, grain_diameter=tests.GRAIN_DIAMETER)
+
+
+def rod_markers(diameter: float, length: float, spacing: float) -> np.ndarray:
+    """Markers of a solid rod [m], shape (n, 3): every cell of a d0 lattice centred on the
+    axis whose centre lies within diameter / 2 of it, in layers one spacing apart from the
+    base at z = 0 (body frame) to ``length``."""
+    count = math.ceil(diameter / spacing) + 1
+    ticks = (np.arange(count) + 0.5) * spacing - 0.5 * count * spacing
+    gx, gy = np.meshgrid(ticks, ticks, indexing="ij")
+    inside = np.hypot(gx, gy) <= 0.5 * diameter
+    layers = np.arange(max(3, round(length / spacing) + 1)) * spacing
+    disc = np.column_stack([gx[inside], gy[inside]])
+    return np.array([(x, y, z) for z in layers for x, y in disc])
+
+
+def cross_section(markers: np.ndarray, spacing: float) -> float:
+    """The area the base layer of ``markers`` covers: one d0 x d0 cell per marker [m^2]."""
+    return float(np.count_nonzero(np.isclose(markers[:, 2], 0.0)) * spacing**2)
+
+
+def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.ndarray | float]:
+    """Settle the bed and push the rod; penetration s [m] and load [N] on the cylinder's area."""
+    markers = rod_markers(tests.DIAMETER, ROD_LENGTH, spacing)
+    bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING)
+    base = bed.surface + 0.5 * spacing + 0.25 * spacing  # lowest marker layer, a gap above contact
+    duration = (TRAVEL + 0.75 * spacing) / SPEED
+    heights, forces = press_down(
+        bed.terrain, bed.body, bed.centre_xy, base, SPEED, duration, progress=progress
+    )
+    area = cross_section(markers, spacing)
+    return {
+        "s": bed.surface - (heights - 0.5 * spacing),
+        "load": forces * (math.pi * tests.DIAMETER**2 / 4) / area,
+        "marker_area": area,
+        "surface": bed.surface,
+    }
+
+
+def load_near(s: np.ndarray, load: np.ndarray, depth: float, spacing: float) -> float:
+    """Mean of ``load`` [N] over the penetrations ``s`` [m] within spacing / 2 of ``depth``."""
+    near = np.abs(s - depth) <= 0.5 * spacing
+    return float(np.mean(load[near])) if near.any() else math.nan
+
+
+def comparisons(pushed: dict, spacing: float) -> list[Comparison]:
+    """The simulated load against test 95 at each depth of ``COMPARED_DEPTHS``."""
+    band = tests.relative_band()
+    out = []
+    for depth in COMPARED_DEPTHS:
+        reference = float(tests.load_at(tests.TEST_95, depth))
+        out.append(
+            Comparison(
+                f"load at s = {depth * 1000:g} mm",
+                "N",
+                load_near(pushed["s"], pushed["load"], depth, spacing),
+                reference,
+                (reference * (1 - band), reference * (1 + band)),
+                tests.SOURCE,
+            )
+        )
+    return out
+
+
+def figure(pushed: dict, path: Path, spacing: float) -> Path:
+    """Load against penetration: the model, test 95 and its band, the compared depths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axis = plt.subplots(figsize=(5.0, 3.6))
+    band = tests.relative_band()
+    depth, load = tests.TEST_95[:, 0], tests.TEST_95[:, 1]
+    axis.plot(depth * 1e3, load, "k-", lw=1.2, label="Bendix 1968, test 95")
+    axis.fill_between(depth * 1e3, load * (1 - band), load * (1 + band), color="0.85", lw=0)
+    axis.plot(pushed["s"] * 1e3, pushed["load"], "-", lw=0.8, label="CRM rod")
+    for compared in COMPARED_DEPTHS:
+        axis.axvline(compared * 1e3, color="0.6", lw=0.5, ls=":")
+    axis.set_xlabel("penetration [mm]")
+    axis.set_ylabel("load [N]")
+    axis.set_title(
+        f"4-inch cylinder in loose scoria, d0 = {spacing * 100:g} cm (band ±{100 * band:.1f} %)",
+        fontsize=9,
+    )
+    axis.set_xlim(0.0, TRAVEL * 1e3)
+    axis.set_ylim(bottom=0.0)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=7)
+    return save(figure, path)
+
+
+def run(spacing: float, out_dir: Path, progress: bool = False) -> CaseResult:
+    """Push the rod into the scoria bed and compare with test 95 (docs/validation.md §4.4)."""
+    started = time.perf_counter()
+    soil = scoria()
+    pushed = press(soil, spacing, progress)
+    path = figure(pushed, out_dir / f"cylinder_d{spacing * 1000:g}mm.png", spacing)
+    every = max(1, len(pushed["s"]) // 200)
+    details = {
+        "soil": soil.to_dict(),
+        "friction_angle_deg": tests.SOIL_FRICTION_DEG,
+        "diameter_m": tests.DIAMETER,
+        "marker_area_m2": pushed["marker_area"],
+        "speed_m_s": SPEED,
+        "bed_m": [BED, BED, DEPTH],
+        "relative_band": tests.relative_band(),
+        "s_m": pushed["s"][::every].round(5).tolist(),
+        "load_n": pushed["load"][::every].round(2).tolist(),
+    }
+    return CaseResult(
+        "cylinder-penetration",
+        spacing,
+        comparisons(pushed, spacing),
+        str(path),
+        details,
+        time.perf_counter() - started,
+    )
