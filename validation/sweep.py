@@ -51,6 +51,13 @@ CASE_PLANS: dict[str, list[tuple[str, float, dict[str, str]]]] = {
         ("bearing-capacity", 0.01, {}),
         ("cylinder-penetration", 0.01, {}),
     ],
+    "cylinder-friction-3cm": [
+        ("cylinder-penetration", 0.03, {"friction_mapping": mapping})
+        for mapping in ("direct_shear", "triaxial_compression")
+    ],
+    "cylinder-compression-2cm": [
+        ("cylinder-penetration", 0.02, {"friction_mapping": "triaxial_compression"})
+    ],
     "wheel-2cm": [("wheel-drawbar", 0.02, {})],
     "wheel-2cm-frictionless": [("wheel-drawbar", 0.02, {"body_slip": "free_slip"})],
     "wheel-1.5cm": [("wheel-drawbar", 0.015, {})],

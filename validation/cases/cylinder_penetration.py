@@ -11,9 +11,13 @@ mean over one spacing of penetration around that depth.
 
 The friction coefficient is mu = tan(phi) of the report's direct-shear angle: in steady shear
 along a plane, as in the shear box, the cone mobilises tau / sigma_n = mu
-(docs/terrain.md §5.5). The bed is the bin's width square (the report's standard bin is
-18 x 36 inches in plan); it is shallower than the bin, which is deep enough that its floor is
-more than two diameters below the rod at the end.
+(docs/terrain.md §5.5). The option ``friction_mapping="triaxial_compression"`` instead matches
+the cone to phi in triaxial compression, the stress state under the rod's axis: a diagnostic
+variant that shows how much of the result the choice of mapping carries.
+
+The bed is a square as wide as the report's standard bin (18 x 36 inches in plan, 36 deep);
+it is shallower than the bin, but its floor still lies more than two diameters below the
+rod's final depth.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from rover_terrain_env.terrain import Soil
+from rover_terrain_env.validation import check_choice
 from validation.cases import cylinder_tests as tests
 from validation.cases.pressing import press_down, settled_bed
 from validation.figures import save
@@ -37,13 +42,26 @@ TRAVEL = 0.125  # final penetration [m]
 ROD_LENGTH = 0.2  # length of the marker rod [m]: above the surface at the final penetration
 COMPARED_DEPTHS = (0.025, 0.05, 0.075, 0.1)  # penetrations compared with the test [m]
 SETTLE_S, DAMPING = 0.3, 20.0  # bed settling time [s] and damping [1/s]
+FRICTION_MAPPINGS = ("direct_shear", "triaxial_compression")
 
 
-def scoria(density: float = tests.SOIL_DENSITY) -> Soil:
-    """The model of soil No. 1: the report's density [kg/m^3], mu = tan of its direct-shear
-    angle, no cohesion, its D50 as the grain diameter, the package's default elasticity."""
-    mu = math.tan(math.radians(tests.SOIL_FRICTION_DEG))
-    return Soil(rho=density, mu_s=mu, mu_2=mu, grain_diameter=tests.GRAIN_DIAMETER)
+def cone_friction(angle_deg: float, mapping: str) -> float:
+    """mu of the cone sqrt(J2) = mu p that mobilises the Mohr-Coulomb angle ``angle_deg``
+    [deg] in steady shear along a plane (``"direct_shear"``: tan phi) or in triaxial
+    compression (``"triaxial_compression"``: 6 sin phi / (sqrt(3) (3 - sin phi)))."""
+    check_choice("friction_mapping", mapping, FRICTION_MAPPINGS)
+    phi = math.radians(angle_deg)
+    if mapping == "direct_shear":
+        return math.tan(phi)
+    return 6.0 * math.sin(phi) / (math.sqrt(3.0) * (3.0 - math.sin(phi)))
+
+
+def scoria(friction_mapping: str = "direct_shear") -> Soil:
+    """The model of soil No. 1: the report's density [kg/m^3], mu matched to its
+    direct-shear angle by ``friction_mapping`` (:func:`cone_friction`), no cohesion, its D50
+    as the grain diameter, the package's default elasticity."""
+    mu = cone_friction(tests.SOIL_FRICTION_DEG, friction_mapping)
+    return Soil(rho=tests.SOIL_DENSITY, mu_s=mu, mu_2=mu, grain_diameter=tests.GRAIN_DIAMETER)
 
 
 def rod_markers(diameter: float, length: float, spacing: float) -> np.ndarray:
@@ -135,16 +153,24 @@ def figure(pushed: dict, path: Path, spacing: float) -> Path:
     return save(figure, path)
 
 
-def run(spacing: float, out_dir: Path, progress: bool = False) -> CaseResult:
-    """Push the rod into the scoria bed and compare with test 95 (docs/validation.md §4.4)."""
+def run(
+    spacing: float,
+    out_dir: Path,
+    progress: bool = False,
+    friction_mapping: str = "direct_shear",
+) -> CaseResult:
+    """Push the rod into the scoria bed and compare with test 95 (docs/validation.md §4.4);
+    ``friction_mapping`` as in :func:`cone_friction`."""
     started = time.perf_counter()
-    soil = scoria()
+    soil = scoria(friction_mapping)
     pushed = press(soil, spacing, progress)
-    path = figure(pushed, out_dir / f"cylinder_d{spacing * 1000:g}mm.png", spacing)
+    suffix = "" if friction_mapping == "direct_shear" else f"_{friction_mapping}"
+    path = figure(pushed, out_dir / f"cylinder_d{spacing * 1000:g}mm{suffix}.png", spacing)
     every = max(1, len(pushed["s"]) // 200)
     details = {
         "soil": soil.to_dict(),
         "friction_angle_deg": tests.SOIL_FRICTION_DEG,
+        "friction_mapping": friction_mapping,
         "diameter_m": tests.DIAMETER,
         "marker_area_m2": pushed["marker_area"],
         "speed_m_s": SPEED,

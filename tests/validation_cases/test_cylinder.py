@@ -1,0 +1,87 @@
+"""The cylinder-penetration case's data, band, geometry and comparison, without a simulation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rover_terrain_env.validation import ParameterError
+from validation.cases import cylinder_penetration as case
+from validation.cases import cylinder_tests as tests
+
+INCH, POUND_FORCE = 0.0254, 4.4482216152605
+
+
+def test_the_traces_are_the_printed_curves_in_si_units() -> None:
+    """Test 95's last point is read at 6.950 in and 298.99 lbf; every trace rises with depth."""
+    assert tests.TEST_95[-1, 0] == pytest.approx(6.950034 * INCH, abs=1e-6)
+    assert tests.TEST_95[-1, 1] == pytest.approx(298.9898 * POUND_FORCE, abs=0.01)
+    for trace in (tests.TEST_95, tests.TEST_52, tests.TEST_53):
+        assert np.all(np.diff(trace[:, 0]) > 0) and np.all(np.diff(trace[:, 1]) > 0)
+
+
+def test_the_repeat_scatter_of_two_curves_a_fixed_ratio_apart() -> None:
+    """Loads in the ratio 1 + r everywhere: one test's deviation |a - b| / sqrt(2) over the
+    mean (a + b) / 2 is r / sqrt(2) / (1 + r / 2) at every depth."""
+    first = np.column_stack([np.linspace(0.0, 0.2, 9), np.linspace(10.0, 200.0, 9)])
+    second = first * np.array([1.0, 1.06])
+    expected = 0.06 / math.sqrt(2.0) / 1.03
+    assert tests.repeat_scatter(first, second, 0.05) == pytest.approx(expected, rel=1e-12)
+    with pytest.raises(ValueError, match="past the repeats' common range"):
+        tests.repeat_scatter(first, second, 0.3)
+
+
+def test_the_band_is_twice_the_loose_repeats_scatter_past_their_start() -> None:
+    """The band starts one 2-inch diameter below test 53's 2-inch start; there the two repeats
+    differ by under 3 % at every printed depth (they differ by 12 % at 2.5 inches, still in
+    test 53's start transient)."""
+    start = 4 * INCH
+    assert tests.relative_band() == pytest.approx(
+        2 * tests.repeat_scatter(tests.TEST_52, tests.TEST_53, start)
+    )
+    depths = tests.TEST_53[:, 0]
+    depths = depths[(depths >= start) & (depths <= tests.TEST_52[-1, 0])]
+    a, b = tests.load_at(tests.TEST_52, depths), tests.load_at(tests.TEST_53, depths)
+    assert np.max(np.abs(a - b) / b) < 0.03
+    early = 2.5 * INCH
+    assert tests.load_at(tests.TEST_52, early) / tests.load_at(tests.TEST_53, early) > 1.1
+
+
+def test_the_model_soil_mobilises_the_reports_angle_in_the_chosen_stress_state() -> None:
+    """By default the cone mobilises the report's 40 deg in steady shear along a plane
+    (atan mu); the diagnostic mapping mobilises it in triaxial compression instead."""
+    soil = case.scoria()
+    assert soil.friction_angles().steady_shear == pytest.approx(tests.SOIL_FRICTION_DEG)
+    assert soil.rho == tests.SOIL_DENSITY and soil.cohesion == 0.0
+    compression = case.scoria("triaxial_compression").friction_angles()
+    assert compression.triaxial_compression == pytest.approx(tests.SOIL_FRICTION_DEG)
+    with pytest.raises(ParameterError, match=r"friction_mapping='plane'.*direct_shear"):
+        case.scoria("plane")
+
+
+@pytest.mark.parametrize("spacing", [0.03, 0.02, 0.015, 0.01, 0.005])
+def test_the_rod_covers_the_cylinder(spacing: float) -> None:
+    """The base's cells cover pi D^2 / 4 to within one ring of cells (perimeter x d0), the
+    rod is centred on its axis, starts at z = 0 and is at least ``ROD_LENGTH`` long."""
+    markers = case.rod_markers(tests.DIAMETER, case.ROD_LENGTH, spacing)
+    area = case.cross_section(markers, spacing)
+    exact = math.pi * tests.DIAMETER**2 / 4
+    assert abs(area - exact) <= math.pi * tests.DIAMETER * spacing
+    assert np.allclose(markers[:, :2].mean(axis=0), 0.0, atol=1e-12)
+    assert markers[:, 2].min() == 0.0 and markers[:, 2].max() >= case.ROD_LENGTH - 0.5 * spacing
+    assert np.all(np.hypot(markers[:, 0], markers[:, 1]) <= 0.5 * tests.DIAMETER)
+
+
+def test_a_press_that_reproduces_test_95_passes_and_one_10_percent_low_fails() -> None:
+    """The comparison reads the load as the mean over one spacing around each depth."""
+    s = np.linspace(0.0, case.TRAVEL, 2001)
+    measured = tests.load_at(tests.TEST_95, np.clip(s, tests.TEST_95[0, 0], None))
+    spacing = 0.02
+    assert all(c.passed for c in case.comparisons({"s": s, "load": measured}, spacing))
+    low = case.comparisons({"s": s, "load": 0.9 * measured}, spacing)
+    assert not any(c.passed for c in low)
+    assert case.load_near(s, np.where(s < 0.05, 1.0, 3.0), 0.05, spacing) == pytest.approx(
+        2.0, abs=0.01
+    )
