@@ -35,9 +35,9 @@ from validation.cases.pressing import press_down, settled_bed
 from validation.figures import save
 from validation.result import CaseResult, Comparison
 
-BED = 18 * 0.0254  # side of the square bed: the standard bin's width [m]
+BED = 18 * 0.0254  # side of the square bed: the report's standard bin's width [m]
 DEPTH = 0.35  # bed depth [m]
-SPEED = 0.05  # downward speed of the rod [m/s] (the test: 1 inch/min)
+SPEED = 0.05  # downward speed of the rod [m/s] (the report's rate series: 1-4 inch/min)
 TRAVEL = 0.125  # final penetration [m]
 ROD_LENGTH = 0.2  # length of the marker rod [m]: above the surface at the final penetration
 COMPARED_DEPTHS = (0.025, 0.05, 0.075, 0.1)  # penetrations compared with the test [m]
