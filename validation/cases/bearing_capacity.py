@@ -22,7 +22,7 @@ import numpy as np
 
 from rover_terrain_env.terrain import Soil
 from validation.cases import bearing_theory
-from validation.cases.pressing import press_down, settled_bed
+from validation.cases.pressing import mean_over, press_from_contact, settled_bed
 from validation.figures import save
 from validation.result import CaseResult, Comparison
 
@@ -50,13 +50,9 @@ def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.nd
     markers = plate_markers(PLATE_WIDTH, spacing)
     width = round(PLATE_WIDTH / spacing) * spacing
     bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING)
-    base = bed.surface + 0.5 * spacing + 0.25 * spacing  # lowest marker layer, a gap above contact
-    duration = (TRAVEL * width + 0.75 * spacing) / SPEED
-    heights, forces = press_down(
-        bed.terrain, bed.body, bed.centre_xy, base, SPEED, duration, progress=progress
-    )
+    s, forces = press_from_contact(bed, spacing, TRAVEL * width, SPEED, progress)
     return {
-        "s": bed.surface - (heights - 0.5 * spacing),
+        "s": s,
         "q": forces / width**2,
         "width": width,
         "surface": bed.surface,
@@ -101,8 +97,7 @@ def run(spacing: float, out_dir: Path, progress: bool = False) -> CaseResult:
     soil = Soil()
     pushed = press(soil, spacing, progress)
     width = pushed["width"]
-    inside = (pushed["s"] >= WINDOW[0] * width) & (pushed["s"] <= WINDOW[1] * width)
-    measured = float(np.mean(pushed["q"][inside])) if inside.any() else float("nan")
+    measured = mean_over(pushed["s"], pushed["q"], WINDOW[0] * width, WINDOW[1] * width)
     depth = 0.5 * (WINDOW[0] + WINDOW[1]) * width
     angles = soil.friction_angles()
     theory = theory_at(angles.triaxial_compression, soil, width, depth)

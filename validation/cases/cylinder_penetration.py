@@ -6,8 +6,11 @@ and grain size from the report), ``BED`` in plan and ``DEPTH`` deep in a contain
 first. A solid rod of BCE markers with test 95's diameter then starts a quarter spacing above
 contact and moves down at ``SPEED`` to ``TRAVEL``. The load is the soil's vertical force on the
 rod, scaled from the markers' cross-section (a whole number of d0 x d0 cells) to the
-cylinder's; it is compared with the measured load at each depth of ``COMPARED_DEPTHS``, as the
-mean over one spacing of penetration around that depth.
+cylinder's; the scaling is right for the pressure on the base, not for the shear on the rod's
+side, which goes with the cells' outline. The load's mean over one spacing of penetration
+around each depth of ``COMPARED_DEPTHS`` is compared with the measured load at that depth;
+over one spacing the measured curve is nearly straight, so its own mean there differs from
+that value by under 1 %.
 
 The friction coefficient is mu = tan(phi) of the report's direct-shear angle: in steady shear
 along a plane, as in the shear box, the cone mobilises tau / sigma_n = mu
@@ -31,7 +34,7 @@ import numpy as np
 from rover_terrain_env.terrain import Soil
 from rover_terrain_env.validation import check_choice
 from validation.cases import cylinder_tests as tests
-from validation.cases.pressing import press_down, settled_bed
+from validation.cases.pressing import mean_over, press_from_contact, settled_bed
 from validation.figures import save
 from validation.result import CaseResult, Comparison
 
@@ -83,17 +86,19 @@ def cross_section(markers: np.ndarray, spacing: float) -> float:
 
 
 def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.ndarray | float]:
-    """Settle the bed and push the rod; penetration s [m] and load [N] on the cylinder's area."""
+    """Settle the bed and push the rod.
+
+    Returns:
+        ``s``: penetration [m] and ``load``: the soil's vertical force scaled to the
+        cylinder's area [N], 1-D arrays with one entry per step; ``marker_area``: the
+        base's cross-section [m^2]; ``surface``: the settled surface's height [m].
+    """
     markers = rod_markers(tests.DIAMETER, ROD_LENGTH, spacing)
     bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING)
-    base = bed.surface + 0.5 * spacing + 0.25 * spacing  # lowest marker layer, a gap above contact
-    duration = (TRAVEL + 0.75 * spacing) / SPEED
-    heights, forces = press_down(
-        bed.terrain, bed.body, bed.centre_xy, base, SPEED, duration, progress=progress
-    )
+    s, forces = press_from_contact(bed, spacing, TRAVEL, SPEED, progress)
     area = cross_section(markers, spacing)
     return {
-        "s": bed.surface - (heights - 0.5 * spacing),
+        "s": s,
         "load": forces * (math.pi * tests.DIAMETER**2 / 4) / area,
         "marker_area": area,
         "surface": bed.surface,
@@ -101,13 +106,14 @@ def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.nd
 
 
 def load_near(s: np.ndarray, load: np.ndarray, depth: float, spacing: float) -> float:
-    """Mean of ``load`` [N] over the penetrations ``s`` [m] within spacing / 2 of ``depth``."""
-    near = np.abs(s - depth) <= 0.5 * spacing
-    return float(np.mean(load[near])) if near.any() else math.nan
+    """Mean of ``load`` [N] over the penetrations ``s`` [m] within spacing / 2 of ``depth``
+    (1-D arrays of equal length)."""
+    return mean_over(s, load, depth - 0.5 * spacing, depth + 0.5 * spacing)
 
 
 def comparisons(pushed: dict, spacing: float) -> list[Comparison]:
-    """The simulated load against test 95 at each depth of ``COMPARED_DEPTHS``."""
+    """The simulated load against test 95 at each depth of ``COMPARED_DEPTHS``; ``pushed``
+    holds the 1-D arrays ``s`` [m] and ``load`` [N] of :func:`press`."""
     band = tests.relative_band()
     out = []
     for depth in COMPARED_DEPTHS:
@@ -134,7 +140,8 @@ def figure(pushed: dict, path: Path, spacing: float) -> Path:
 
     figure, axis = plt.subplots(figsize=(5.0, 3.6))
     band = tests.relative_band()
-    depth, load = tests.TEST_95[:, 0], tests.TEST_95[:, 1]
+    shown = tests.TEST_95[tests.TEST_95[:, 0] <= TRAVEL + 0.01]
+    depth, load = shown[:, 0], shown[:, 1]
     axis.plot(depth * 1e3, load, "k-", lw=1.2, label="Bendix 1968, test 95")
     axis.fill_between(depth * 1e3, load * (1 - band), load * (1 + band), color="0.85", lw=0)
     axis.plot(pushed["s"] * 1e3, pushed["load"], "-", lw=0.8, label="CRM rod")

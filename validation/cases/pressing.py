@@ -4,7 +4,8 @@ Shared by the plate and the cylinder of the bearing-capacity cases (docs/validat
 the wheel at rest of the wheel-drawbar case (§5): :func:`settled_bed` fills a container with
 soil, parks the body above it and lets the bed settle; :func:`press_down` then moves the body's
 frame origin down at ``speed`` while the terrain steps, and reads the soil's vertical force on
-the body after every step.
+the body after every step; :func:`press_from_contact` does so for a flat base, from just above
+contact, and returns the penetration.
 """
 
 from __future__ import annotations
@@ -70,6 +71,34 @@ def settled_bed(
     terrain.settle(settle_s, damping=damping)
     surface = float(terrain.positions()[:, 2].max()) + 0.5 * spacing
     return SettledBed(terrain, body, centre, surface)
+
+
+def press_from_contact(
+    bed: SettledBed, spacing: float, travel: float, speed: float, progress: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """Press a body whose lowest marker layer lies at z = 0 of its frame (a flat base) from a
+    quarter spacing above contact to the penetration ``travel`` [m] at ``speed`` [m/s].
+
+    The soil meets the base d0 / 2 below its lowest markers, and the surface is that of
+    :class:`SettledBed`, so the penetration is ``surface - (origin height - d0 / 2)``.
+
+    Returns:
+        The penetration [m] and the soil's vertical force on the body [N] after each step,
+        two 1-D arrays of equal length.
+    """
+    base = bed.surface + 0.5 * spacing + 0.25 * spacing
+    duration = (travel + 0.75 * spacing) / speed
+    heights, forces = press_down(
+        bed.terrain, bed.body, bed.centre_xy, base, speed, duration, progress=progress
+    )
+    return bed.surface - (heights - 0.5 * spacing), forces
+
+
+def mean_over(s: np.ndarray, values: np.ndarray, low: float, high: float) -> float:
+    """Mean of ``values`` where the penetration ``s`` lies in [low, high] [m] (NaN if none);
+    ``s`` and ``values`` are 1-D arrays of equal length."""
+    inside = (s >= low) & (s <= high)
+    return float(np.mean(values[inside])) if inside.any() else float("nan")
 
 
 def press_down(
