@@ -14,12 +14,24 @@ from validation.cases import cylinder_tests as tests
 INCH, POUND_FORCE = 0.0254, 4.4482216152605
 
 
-def test_the_traces_are_the_printed_curves_in_si_units() -> None:
-    """Test 95's last point is read at 6.950 in and 298.99 lbf; every trace rises with depth."""
-    assert tests.TEST_95[-1, 0] == pytest.approx(6.950034 * INCH, abs=1e-6)
-    assert tests.TEST_95[-1, 1] == pytest.approx(298.9898 * POUND_FORCE, abs=0.01)
-    for trace in (tests.TEST_95, tests.TEST_52, tests.TEST_53):
-        assert np.all(np.diff(trace[:, 0]) > 0) and np.all(np.diff(trace[:, 1]) > 0)
+@pytest.mark.parametrize(
+    ("trace", "points", "first", "last"),
+    [
+        (tests.TEST_95, 29, (0.036572, 4.1742), (6.950034, 298.9898)),
+        (tests.TEST_52, 23, (1.506555, 13.72338), (7.029235, 49.35188)),
+        (tests.TEST_53, 20, (2.249133, 13.10815), (7.029356, 48.62482)),
+    ],
+)
+def test_the_traces_are_the_printed_curves_in_si_units(
+    trace: np.ndarray, points: int, first: tuple, last: tuple
+) -> None:
+    """The first and last points kept are the collection's readings in inches and pounds of
+    force, converted; every trace rises with depth."""
+    assert len(trace) == points
+    for point, (inches, pounds) in ((trace[0], first), (trace[-1], last)):
+        assert point[0] == pytest.approx(inches * INCH, abs=1e-6)
+        assert point[1] == pytest.approx(pounds * POUND_FORCE, abs=0.01)
+    assert np.all(np.diff(trace[:, 0]) > 0) and np.all(np.diff(trace[:, 1]) > 0)
 
 
 def test_the_repeat_scatter_of_two_curves_a_fixed_ratio_apart() -> None:
@@ -35,12 +47,12 @@ def test_the_repeat_scatter_of_two_curves_a_fixed_ratio_apart() -> None:
 
 def test_the_band_is_twice_the_loose_repeats_scatter_past_their_start() -> None:
     """The band starts one 2-inch diameter below test 53's 2-inch start; there the two repeats
-    differ by under 3 % at every printed depth (they differ by 12 % at 2.5 inches, still in
-    test 53's start transient)."""
+    differ by under 3 % at every printed depth (by 13 % at 2.5 inches, still in test 53's
+    start transient), and the band is +-2.0 % (docs/validation.md §4.4)."""
     start = 4 * INCH
-    assert tests.relative_band() == pytest.approx(
-        2 * tests.repeat_scatter(tests.TEST_52, tests.TEST_53, start)
-    )
+    scatter = tests.repeat_scatter(tests.TEST_52, tests.TEST_53, start)
+    assert tests.relative_band() == pytest.approx(2 * scatter)
+    assert tests.relative_band() == pytest.approx(0.0198, abs=5e-4)
     depths = tests.TEST_53[:, 0]
     depths = depths[(depths >= start) & (depths <= tests.TEST_52[-1, 0])]
     a, b = tests.load_at(tests.TEST_52, depths), tests.load_at(tests.TEST_53, depths)
@@ -61,16 +73,21 @@ def test_the_model_soil_mobilises_the_reports_angle_in_the_chosen_stress_state()
         case.scoria("plane")
 
 
-@pytest.mark.parametrize("spacing", [0.03, 0.02, 0.015, 0.01, 0.005])
-def test_the_rod_covers_the_cylinder(spacing: float) -> None:
-    """The base's cells cover pi D^2 / 4 to within one ring of cells (perimeter x d0), the
-    rod is centred on its axis, starts at z = 0 and is at least ``ROD_LENGTH`` long."""
+@pytest.mark.parametrize(
+    ("spacing", "cells"), [(0.03, 9), (0.02, 21), (0.015, 32), (0.01, 80), (0.005, 332)]
+)
+def test_the_rod_covers_the_cylinder(spacing: float, cells: int) -> None:
+    """The base holds the lattice cells whose centres lie inside the circle (9 at 3 cm, 21
+    at 2 cm), covering pi D^2 / 4 to within 12 %, and 3 % once d0 <= D / 20; the rod is
+    centred on its axis, starts at z = 0 and reaches ``ROD_LENGTH`` to within d0 / 2."""
     markers = case.rod_markers(tests.DIAMETER, case.ROD_LENGTH, spacing)
     area = case.cross_section(markers, spacing)
     exact = math.pi * tests.DIAMETER**2 / 4
-    assert abs(area - exact) <= math.pi * tests.DIAMETER * spacing
+    assert area == pytest.approx(cells * spacing**2)
+    assert abs(area / exact - 1) <= (0.03 if spacing <= tests.DIAMETER / 20 else 0.12)
     assert np.allclose(markers[:, :2].mean(axis=0), 0.0, atol=1e-12)
-    assert markers[:, 2].min() == 0.0 and markers[:, 2].max() >= case.ROD_LENGTH - 0.5 * spacing
+    assert markers[:, 2].min() == 0.0
+    assert abs(markers[:, 2].max() - case.ROD_LENGTH) <= 0.5 * spacing
     assert np.all(np.hypot(markers[:, 0], markers[:, 1]) <= 0.5 * tests.DIAMETER)
 
 

@@ -13,13 +13,19 @@ Wisconsin-Madison (release 1.0.0, doi:10.5281/zenodo.24477009, CC BY 4.0; docs/v
   the start they are two measurements of one penetration, and their difference is the only
   repeat scatter the report prints for the loose soil.
 
-Soil No. 1 is red crushed volcanic scoria ("RS"), narrowly graded (D50 2.2 mm), air-dry,
-placed loose (relative density about 0). Its unit weight in the report's soil table is
-41.4 pcf (663 kg/m^3); the report's own bearing analysis of these beds uses 45 pcf
+Soil No. 1 is red crushed volcanic scoria ("RS"), narrowly graded (D50 2.2 mm in the soil
+sheet of volume II, Fig. A-2; the soil table of volume I gives a mean size of 1.8 mm),
+air-dry, placed loose (relative density about 0). Its unit weight in the report's soil table
+is 41.4 pcf (663 kg/m^3); the report's own bearing analysis of these beds uses 45 pcf
 (721 kg/m^3). Its friction angle in the soil table is 40 deg (direct shear tests on the loose
-soil give 38.5 deg, the report's back-analysis of the penetration tests 39.5-40 deg); the
-report treats the soil as cohesionless. The points of the rising trace are kept; the reading
-bounds (about 0.4 mm and 3.5 N for test 95) are far below the scatter used for the band.
+soil give 38.5 deg, the volume II soil sheet 41 deg, the report's back-analysis of the
+penetration tests 39.5-40 deg); the report treats the soil as cohesionless.
+
+Test 95 keeps every trace point from the ink's start to its end. Tests 52 and 53 keep the
+points from the end of their first steep step to the last point before the ink's end; their
+early points are still in the start's transient, which :func:`relative_band` leaves out. The
+reading bounds are about 0.4 mm and 3.5 N for test 95, and 0.8-2.3 N for tests 52 and 53,
+where they are as large as the two tests' difference.
 """
 
 from __future__ import annotations
@@ -31,10 +37,8 @@ DIAMETER = 4 * 0.0254  # test 95's cylinder [m]
 REPEAT_DIAMETER = 2 * 0.0254  # tests 52 and 53's cylinder [m]
 REPEAT_START_DEPTH = 2 * 0.0254  # the deeper of the repeats' starting depths (test 53) [m]
 SOIL_DENSITY = 663.0  # soil No. 1, the report's soil table [kg/m^3]
-SOIL_DENSITY_ALTERNATIVE = 721.0  # the same beds in the report's bearing analysis [kg/m^3]
 SOIL_FRICTION_DEG = 40.0  # soil No. 1, the report's soil table (direct shear) [deg]
-SOIL_FRICTION_RANGE_DEG = (38.5, 41.0)  # its direct shear tests; the volume II soil sheet
-GRAIN_DIAMETER = 0.0022  # D50 [m]
+GRAIN_DIAMETER = 0.0022  # D50 of the volume II soil sheet [m]
 BAND_SD = 2.0  # band half-width in standard deviations of one test about the repeats' mean
 
 #: test 95: penetration from the surface [m], load on the cylinder [N]
@@ -71,7 +75,7 @@ TEST_95 = np.array(
         (0.176531, 1329.97),
     ]
 )
-#: test 52 (started 1 inch down), from the end of its start transient: depth [m], load [N]
+#: test 52 (started 1 inch down), from the end of its first steep step: depth [m], load [N]
 TEST_52 = np.array(
     [
         (0.038266, 61.04),
@@ -99,7 +103,7 @@ TEST_52 = np.array(
         (0.178543, 219.53),
     ]
 )
-#: test 53 (started 2 inches down), from the end of its start transient: depth [m], load [N]
+#: test 53 (started 2 inches down), from its first steep step on: depth [m], load [N]
 TEST_53 = np.array(
     [
         (0.057128, 58.31),
