@@ -22,7 +22,7 @@ import numpy as np
 
 from rover_terrain_env.terrain import Soil
 from validation.cases import bearing_theory
-from validation.cases.pressing import mean_over, press_from_contact, settled_bed
+from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
 from validation.figures import save
 from validation.result import CaseResult, Comparison
 
@@ -40,7 +40,7 @@ def plate_markers(width: float, spacing: float) -> np.ndarray:
     """Markers of a square plate: 3 layers of a lattice of ``spacing`` covering width^2 [m],
     the lowest layer at z = 0 (body frame)."""
     count = max(1, round(width / spacing))
-    ticks = (np.arange(count) + 0.5) * spacing - 0.5 * count * spacing
+    ticks = centred_ticks(count, spacing)
     gx, gy, gz = np.meshgrid(ticks, ticks, np.arange(3) * spacing, indexing="ij")
     return np.column_stack([gx.ravel(), gy.ravel(), gz.ravel()])
 

@@ -34,7 +34,7 @@ import numpy as np
 from rover_terrain_env.terrain import Soil
 from rover_terrain_env.validation import check_choice
 from validation.cases import cylinder_tests as tests
-from validation.cases.pressing import mean_over, press_from_contact, settled_bed
+from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
 from validation.figures import save
 from validation.result import CaseResult, Comparison
 
@@ -72,7 +72,7 @@ def rod_markers(diameter: float, length: float, spacing: float) -> np.ndarray:
     axis whose centre lies within diameter / 2 of it, in layers one spacing apart from the
     base at z = 0 (body frame) to ``length``."""
     count = math.ceil(diameter / spacing) + 1
-    ticks = (np.arange(count) + 0.5) * spacing - 0.5 * count * spacing
+    ticks = centred_ticks(count, spacing)
     gx, gy = np.meshgrid(ticks, ticks, indexing="ij")
     inside = np.hypot(gx, gy) <= 0.5 * diameter
     layers = np.arange(max(3, round(length / spacing) + 1)) * spacing
@@ -91,7 +91,7 @@ def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.nd
     Returns:
         ``s``: penetration [m] and ``load``: the soil's vertical force scaled to the
         cylinder's area [N], 1-D arrays with one entry per step; ``marker_area``: the
-        base's cross-section [m^2]; ``surface``: the settled surface's height [m].
+        base's cross-section [m^2].
     """
     markers = rod_markers(tests.DIAMETER, ROD_LENGTH, spacing)
     bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING)
@@ -101,7 +101,6 @@ def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.nd
         "s": s,
         "load": forces * (math.pi * tests.DIAMETER**2 / 4) / area,
         "marker_area": area,
-        "surface": bed.surface,
     }
 
 

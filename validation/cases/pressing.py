@@ -38,6 +38,12 @@ class SettledBed:
     surface: float
 
 
+def centred_ticks(count: int, spacing: float) -> np.ndarray:
+    """``count`` cell centres one ``spacing`` apart, centred on 0 [m]: one axis of the marker
+    lattice of a flat-based body."""
+    return (np.arange(count) + 0.5) * spacing - 0.5 * count * spacing
+
+
 def settled_bed(
     soil: Soil,
     spacing: float,
