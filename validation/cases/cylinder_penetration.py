@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from rover_terrain_env.terrain import Soil
+from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
 from rover_terrain_env.validation import check_choice
 from validation.cases import cylinder_tests as tests
 from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
@@ -85,8 +86,17 @@ def cross_section(markers: np.ndarray, spacing: float) -> float:
     return float(np.count_nonzero(np.isclose(markers[:, 2], 0.0)) * spacing**2)
 
 
-def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.ndarray | float]:
-    """Settle the bed and push the rod.
+def press(
+    soil: Soil,
+    spacing: float,
+    progress: bool = False,
+    settings: SPHSettings | None = None,
+    gap: float = 0.25,
+    observe: Callable[[CRMTerrain, float], None] | None = None,
+) -> dict[str, np.ndarray | float]:
+    """Settle the bed and push the rod from ``gap`` spacings above contact, with the
+    terrain numerics ``settings`` (None: the solver's defaults); ``observe`` as in
+    :func:`validation.cases.pressing.press_down`.
 
     Returns:
         ``s``: penetration [m] and ``load``: the soil's vertical force scaled to the
@@ -94,8 +104,8 @@ def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.nd
         base's cross-section [m^2].
     """
     markers = rod_markers(tests.DIAMETER, ROD_LENGTH, spacing)
-    bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING)
-    s, forces = press_from_contact(bed, spacing, TRAVEL, SPEED, progress)
+    bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING, settings)
+    s, forces = press_from_contact(bed, spacing, TRAVEL, SPEED, progress, gap, observe)
     area = cross_section(markers, spacing)
     return {
         "s": s,

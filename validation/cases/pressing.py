@@ -10,7 +10,7 @@ contact, and returns the penetration.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,10 +80,17 @@ def settled_bed(
 
 
 def press_from_contact(
-    bed: SettledBed, spacing: float, travel: float, speed: float, progress: bool = False
+    bed: SettledBed,
+    spacing: float,
+    travel: float,
+    speed: float,
+    progress: bool = False,
+    gap: float = 0.25,
+    observe: Callable[[CRMTerrain, float], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Press a body whose lowest marker layer lies at z = 0 of its frame (a flat base) from a
-    quarter spacing above contact to the penetration ``travel`` [m] at ``speed`` [m/s].
+    """Press a body whose lowest marker layer lies at z = 0 of its frame (a flat base) from
+    ``gap`` spacings above contact to the penetration ``travel`` [m] at ``speed`` [m/s];
+    ``observe`` as in :func:`press_down`.
 
     The soil meets the base d0 / 2 below its lowest markers, and the surface is that of
     :class:`SettledBed`, so the penetration is ``surface - (origin height - d0 / 2)``.
@@ -92,10 +99,17 @@ def press_from_contact(
         The penetration [m] and the soil's vertical force on the body [N] after each step,
         two 1-D arrays of equal length.
     """
-    base = bed.surface + 0.5 * spacing + 0.25 * spacing
-    duration = (travel + 0.75 * spacing) / speed
+    base = bed.surface + (0.5 + gap) * spacing
+    duration = (travel + (0.5 + gap) * spacing) / speed
     heights, forces = press_down(
-        bed.terrain, bed.body, bed.centre_xy, base, speed, duration, progress=progress
+        bed.terrain,
+        bed.body,
+        bed.centre_xy,
+        base,
+        speed,
+        duration,
+        progress=progress,
+        observe=observe,
     )
     return bed.surface - (heights - 0.5 * spacing), forces
 
@@ -116,6 +130,7 @@ def press_down(
     duration: float,
     max_force: float = float("inf"),
     progress: bool = False,
+    observe: Callable[[CRMTerrain, float], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Move ``body`` (unrotated) down at ``speed`` [m/s] for ``duration`` [s], or until the
     soil pushes back with ``max_force`` [N].
@@ -129,6 +144,8 @@ def press_down(
         duration: longest pressing time [s].
         max_force: stop once the vertical soil force reaches this [N].
         progress: show a tqdm bar of the simulated time.
+        observe: called after every step with the terrain and the origin's height [m], for
+            diagnostics that read the soil's state as the body moves.
 
     Returns:
         The origin's height [m] and the soil's vertical force on the body [N] (positive up)
@@ -145,6 +162,8 @@ def press_down(
             force, _ = terrain.body_wrench(body)
             heights.append(z)
             forces.append(float(force[2]))
+            if observe is not None:
+                observe(terrain, z)
             bar.update(round(terrain.dt, 4))
             if forces[-1] >= max_force:
                 break

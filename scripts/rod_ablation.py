@@ -1,0 +1,279 @@
+"""Why the cylinder's load collapses: one change at a time, with the soil's state at the base.
+
+The cylinder-penetration case (docs/validation.md §4.4) finds the model rod's load rising and
+then dropping abruptly to about half, again and again, as it sinks. This presses the same
+rod (``validation.cases.cylinder_penetration.press``) with one terrain setting, soil field or
+start height changed per variant, and samples the soil next to the rod every
+``SAMPLE_TRAVEL`` spacings of travel:
+
+- *base layer*: the particles within the rod's radius and at most one spacing below the plane
+  where the soil meets the base (d0 / 2 below the lowest markers);
+- *edge ring*: the particles between the rod's radius and one and a half spacings beyond it,
+  from one and a half spacings below that plane to half a spacing above it.
+
+For each it records the count, the fraction carrying no stress (flagged as free surface, or
+at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa]. Each run is one JSON
+line of ``<out>/journal.jsonl`` (skipped on a rerun); ``<out>/table.md`` lists the loads at
+the compared depths and the drops (a fall of more than ``DROP_FRACTION`` of the load within a
+tenth of a spacing), and ``<out>/rod_ablation_d<mm>mm.png`` draws the traces.
+
+Usage::
+
+    python scripts/rod_ablation.py --out validation/results/rod_ablation --spacing 0.03
+    python scripts/rod_ablation.py --out validation/results/rod_ablation --only default
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
+from validation.cases import cylinder_penetration as case
+from validation.cases import cylinder_tests
+from validation.journal import append_record, latest_records
+
+SAMPLE_TRAVEL = 0.05  # travel between samples [spacings]
+DROP_FRACTION = 0.25  # a drop: the load falls by this fraction of its recent peak [-]
+DROP_WINDOW = 0.1  # ... within this much travel [spacings]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One change against the case: terrain settings, soil fields, or the height above
+    contact the rod starts from [spacings]."""
+
+    name: str
+    settings: dict[str, Any] = field(default_factory=dict)
+    soil: dict[str, float] = field(default_factory=dict)
+    gap: float = 0.25
+
+
+VARIANTS = (
+    Variant("default"),
+    # flagged particles carry no stress; does the base's soil get flagged as the rod sinks?
+    Variant("no free-surface test", {"free_surface": "none"}),
+    # the rod's side shears the soil it drags down; does a smooth rod keep its load?
+    Variant("frictionless rod", {"body_slip": "free_slip"}),
+    Variant("E = 10 MPa", {}, {"E": 1.0e7}),
+    Variant("artificial viscosity 0.02", {"viscosity_alpha": 0.02}),
+    # if the drops come as the base passes the bed's particle layers, they shift with the
+    # start's phase against the lattice
+    Variant("start 0.75 d0 above contact", gap=0.75),
+)
+
+
+def regions(
+    positions: np.ndarray, axis_xy: np.ndarray, contact_z: float, spacing: float
+) -> dict[str, np.ndarray]:
+    """Boolean masks (n,) of the base layer and the edge ring of the rod whose axis passes
+    through ``axis_xy`` [m] and whose base meets the soil at ``contact_z`` [m];
+    ``positions`` (n, 3) [m], world frame."""
+    radius = 0.5 * cylinder_tests.DIAMETER
+    r = np.hypot(positions[:, 0] - axis_xy[0], positions[:, 1] - axis_xy[1])
+    z = positions[:, 2] - contact_z
+    return {
+        "base": (r <= radius) & (z < 0.0) & (z >= -spacing),
+        "edge": (r > radius)
+        & (r <= radius + 1.5 * spacing)
+        & (z >= -1.5 * spacing)
+        & (z <= 0.5 * spacing),
+    }
+
+
+def region_state(stress: np.ndarray, mask: np.ndarray) -> dict[str, float]:
+    """Count, fraction with zero stress, and mean pressure [Pa] of the particles in ``mask``;
+    ``stress`` (n, 3, 3) [Pa], tension positive."""
+    count = int(mask.sum())
+    if count == 0:
+        return {"count": 0, "unstressed": float("nan"), "pressure": float("nan")}
+    selected = stress[mask]
+    unstressed = np.all(selected.reshape(count, 9) == 0.0, axis=1)
+    pressure = -np.trace(selected, axis1=1, axis2=2) / 3.0
+    return {
+        "count": count,
+        "unstressed": float(unstressed.mean()),
+        "pressure": float(pressure.mean()),
+    }
+
+
+class BaseSampler:
+    """The ``observe`` callback of the press: samples the base layer and the edge ring every
+    ``SAMPLE_TRAVEL`` spacings of the rod's travel. Each row holds the step's index in the
+    press's arrays (``step``) and, per region, its :func:`region_state`."""
+
+    def __init__(self, spacing: float) -> None:
+        self.spacing = spacing
+        self.steps = 0
+        self.last_z = float("inf")
+        self.rows: list[dict[str, float]] = []
+
+    def __call__(self, terrain: CRMTerrain, z: float) -> None:
+        """Count the step; sample if the origin, now at height ``z`` [m], has moved far
+        enough since the last sample."""
+        self.steps += 1
+        if self.last_z - z < SAMPLE_TRAVEL * self.spacing:
+            return
+        self.last_z = z
+        positions = terrain.positions()
+        axis = np.array([0.5 * case.BED, 0.5 * case.BED])
+        masks = regions(positions, axis, z - 0.5 * self.spacing, self.spacing)
+        stress = terrain.stress()
+        row: dict[str, float] = {"step": self.steps - 1}
+        for name, mask in masks.items():
+            row |= {f"{name}_{k}": v for k, v in region_state(stress, mask).items()}
+        self.rows.append(row)
+
+
+def drops(s: np.ndarray, load: np.ndarray, spacing: float) -> list[dict[str, float]]:
+    """The load's collapses: each place where ``load`` [N] falls by more than
+    ``DROP_FRACTION`` of its peak over the preceding ``DROP_WINDOW`` spacings of the
+    penetration ``s`` [m] (1-D arrays, ``s`` increasing), merged within a quarter spacing;
+    ``s``, ``peak`` and ``trough`` [N] of each."""
+    found: list[dict[str, float]] = []
+    for i in range(len(s)):
+        recent = (s >= s[i] - DROP_WINDOW * spacing) & (s <= s[i])
+        peak = float(load[recent].max())
+        if peak <= 0.0 or load[i] > (1.0 - DROP_FRACTION) * peak:
+            continue
+        if found and s[i] - found[-1]["s"] < 0.25 * spacing:
+            found[-1]["trough"] = min(found[-1]["trough"], float(load[i]))
+            continue
+        found.append({"s": float(s[i]), "peak": peak, "trough": float(load[i])})
+    return found
+
+
+def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
+    """Press the rod with ``variant``'s change; the journal record (loads at the compared
+    depths [N], drops, the trace thinned to about 400 points, the samples with their
+    penetration ``s`` [m])."""
+    started = time.perf_counter()
+    soil = Soil.from_dict(case.scoria().to_dict() | variant.soil)
+    settings = SPHSettings(**variant.settings) if variant.settings else None
+    sampler = BaseSampler(spacing)
+    pushed = case.press(soil, spacing, settings=settings, gap=variant.gap, observe=sampler)
+    s, load = pushed["s"], pushed["load"]
+    every = max(1, len(s) // 400)
+    samples = [{"s": float(s[row["step"]]), **row} for row in sampler.rows]
+    return {
+        "variant": variant.name,
+        "spacing": spacing,
+        "loads": {
+            f"{1000 * depth:g} mm": case.load_near(s, load, depth, spacing)
+            for depth in case.COMPARED_DEPTHS
+        },
+        "drops": drops(s, load, spacing),
+        "s_m": s[::every].round(5).tolist(),
+        "load_n": load[::every].round(2).tolist(),
+        "samples": samples,
+        "wall_s": time.perf_counter() - started,
+    }
+
+
+def run_key(variant: Variant, spacing: float) -> str:
+    """The journal key of ``variant`` at ``spacing`` [m]."""
+    return f"{variant.name}/d0={spacing:g}"
+
+
+def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
+    """Markdown table: per variant the loads at the compared depths [N], the number of
+    drops and their mean depth of fall (1 - trough / peak), test 95 first."""
+    depths = case.COMPARED_DEPTHS
+    head = "| variant | " + " | ".join(f"{1000 * d:g} mm" for d in depths) + " | drops | fall |"
+    lines = [head, "|---|" + "---|" * (len(depths) + 2)]
+    test = cylinder_tests.TEST_95
+    measured = " | ".join(f"{float(cylinder_tests.load_at(test, d)):.0f}" for d in depths)
+    lines.append(f"| Bendix test 95 | {measured} | | |")
+    for variant in VARIANTS:
+        row = rows.get(run_key(variant, spacing))
+        if row is None:
+            continue
+        loads = " | ".join(f"{v:.0f}" for v in row["loads"].values())
+        falls = [1.0 - d["trough"] / d["peak"] for d in row["drops"]]
+        fall = f"{np.mean(falls):.2f}" if falls else "-"
+        lines.append(f"| {variant.name} | {loads} | {len(falls)} | {fall} |")
+    return "\n".join(lines) + "\n"
+
+
+def figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
+    """Per variant: the load against penetration with test 95, and below it the base
+    layer's count and unstressed fraction."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from validation.figures import save
+
+    shown = [v for v in VARIANTS if run_key(v, spacing) in rows]
+    fig, axes = plt.subplots(
+        2,
+        len(shown),
+        figsize=(2.6 * len(shown), 4.6),
+        sharex=True,
+        squeeze=False,
+        gridspec_kw={"height_ratios": [2, 1]},
+    )
+    test = cylinder_tests.TEST_95[cylinder_tests.TEST_95[:, 0] <= case.TRAVEL + 0.01]
+    for column, variant in enumerate(shown):
+        row = rows[run_key(variant, spacing)]
+        top, bottom = axes[0, column], axes[1, column]
+        top.plot(test[:, 0] * 1e3, test[:, 1], "k-", lw=1.0, label="test 95")
+        top.plot(np.array(row["s_m"]) * 1e3, row["load_n"], lw=0.7, label="CRM rod")
+        for drop in row["drops"]:
+            top.axvline(drop["s"] * 1e3, color="0.7", lw=0.4, ls=":")
+        top.set_title(variant.name, fontsize=7)
+        top.set_ylim(bottom=0.0)
+        s = np.array([r["s"] for r in row["samples"]]) * 1e3
+        bottom.plot(s, [r["base_count"] for r in row["samples"]], "-", lw=0.7, label="count")
+        twin = bottom.twinx()
+        twin.plot(s, [r["base_unstressed"] for r in row["samples"]], "r-", lw=0.5)
+        twin.set_ylim(0.0, 1.0)
+        if column == len(shown) - 1:
+            twin.set_ylabel("unstressed fraction", fontsize=7, color="r")
+        bottom.set_xlabel("penetration [mm]", fontsize=7)
+        for axis in (top, bottom, twin):
+            axis.tick_params(labelsize=6)
+    axes[0, 0].set_ylabel("load [N]", fontsize=7)
+    axes[1, 0].set_ylabel("base-layer particles", fontsize=7)
+    axes[0, 0].legend(fontsize=6)
+    return save(fig, path)
+
+
+def main() -> None:
+    """Run the missing variants, then write the table and the figure."""
+    from tqdm import tqdm
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="out/rod_ablation", help="output folder")
+    parser.add_argument("--spacing", type=float, default=0.03, help="particle spacing [m]")
+    parser.add_argument("--only", default="", help="comma-separated variant names to run")
+    args = parser.parse_args()
+    names = [v.name for v in VARIANTS]
+    wanted = {name.strip() for name in args.only.split(",") if name.strip()}
+    if unknown := wanted - set(names):
+        parser.error(f"--only: unknown variants {sorted(unknown)}; allowed: {names}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    journal = out / "journal.jsonl"
+    done = latest_records(journal)
+    todo = [
+        v
+        for v in VARIANTS
+        if (not wanted or v.name in wanted) and run_key(v, args.spacing) not in done
+    ]
+    for variant in tqdm(todo, desc="variants"):
+        key = run_key(variant, args.spacing)
+        done[key] = {"key": key, **run_variant(variant, args.spacing)}
+        append_record(journal, done[key])
+    (out / "table.md").write_text(table(done, args.spacing))
+    figure(done, args.spacing, out / f"rod_ablation_d{1000 * args.spacing:g}mm.png")
+
+
+if __name__ == "__main__":
+    main()
