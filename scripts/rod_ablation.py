@@ -9,7 +9,10 @@ start height changed per variant, and samples the soil next to the rod every
 - *base layer*: the particles within the rod's radius and at most one spacing below the plane
   where the soil meets the base (d0 / 2 below the lowest markers);
 - *edge ring*: the particles between the rod's radius and one and a half spacings beyond it,
-  from one and a half spacings below that plane to half a spacing above it.
+  from one and a half spacings below that plane to half a spacing above it;
+- *buried*: the particles within three spacings beyond the rod's radius, from four spacings
+  below that plane up to two and a half spacings below the bed's initial top, so that none
+  lies on the bed's free surface.
 
 For each it records the count, the fraction carrying no stress (flagged as free surface, or
 at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa]. Each run is one JSON
@@ -58,6 +61,7 @@ VARIANTS = (
     Variant("default"),
     # flagged particles carry no stress; does the base's soil get flagged as the rod sinks?
     Variant("no free-surface test", {"free_surface": "none"}),
+    Variant("kernel-sum free surface", {"free_surface": "kernel_sum"}),
     # the rod's side shears the soil it drags down; does a smooth rod keep its load?
     Variant("frictionless rod", {"body_slip": "free_slip"}),
     Variant("E = 10 MPa", {}, {"E": 1.0e7}),
@@ -71,9 +75,9 @@ VARIANTS = (
 def regions(
     positions: np.ndarray, axis_xy: np.ndarray, contact_z: float, spacing: float
 ) -> dict[str, np.ndarray]:
-    """Boolean masks (n,) of the base layer and the edge ring of the rod whose axis passes
-    through ``axis_xy`` [m] and whose base meets the soil at ``contact_z`` [m];
-    ``positions`` (n, 3) [m], world frame."""
+    """Boolean masks (n,) of the base layer, the edge ring and the buried region (module
+    docstring) of the rod whose axis passes through ``axis_xy`` [m] and whose base meets the
+    soil at ``contact_z`` [m]; ``positions`` (n, 3) [m], world frame."""
     radius = 0.5 * cylinder_tests.DIAMETER
     r = np.hypot(positions[:, 0] - axis_xy[0], positions[:, 1] - axis_xy[1])
     z = positions[:, 2] - contact_z
@@ -83,6 +87,9 @@ def regions(
         & (r <= radius + 1.5 * spacing)
         & (z >= -1.5 * spacing)
         & (z <= 0.5 * spacing),
+        "buried": (r <= radius + 3.0 * spacing)
+        & (z >= -4.0 * spacing)
+        & (positions[:, 2] <= case.DEPTH - 2.5 * spacing),
     }
 
 
@@ -193,7 +200,7 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         row = rows.get(run_key(variant, spacing))
         if row is None:
             continue
-        loads = " | ".join(f"{v:.0f}" for v in row["loads"].values())
+        loads = " | ".join(f"{row['loads'][f'{1000 * d:g} mm']:.0f}" for d in depths)
         falls = [1.0 - d["trough"] / d["peak"] for d in row["drops"]]
         fall = f"{np.mean(falls):.2f}" if falls else "-"
         lines.append(f"| {variant.name} | {loads} | {len(falls)} | {fall} |")
@@ -201,8 +208,8 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
 
 
 def figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
-    """Per variant: the load against penetration with test 95, and below it the base
-    layer's count and unstressed fraction."""
+    """Per variant: the load against penetration with test 95 and the drops, and below it
+    the number of unstressed particles in the edge ring and the buried region."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -230,17 +237,18 @@ def figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
         top.set_title(variant.name, fontsize=7)
         top.set_ylim(bottom=0.0)
         s = np.array([r["s"] for r in row["samples"]]) * 1e3
-        bottom.plot(s, [r["base_count"] for r in row["samples"]], "-", lw=0.7, label="count")
-        twin = bottom.twinx()
-        twin.plot(s, [r["base_unstressed"] for r in row["samples"]], "r-", lw=0.5)
-        twin.set_ylim(0.0, 1.0)
-        if column == len(shown) - 1:
-            twin.set_ylabel("unstressed fraction", fontsize=7, color="r")
+        for region in ("edge", "buried"):
+            if f"{region}_count" in row["samples"][0]:
+                unstressed = [
+                    r[f"{region}_count"] * r[f"{region}_unstressed"] for r in row["samples"]
+                ]
+                bottom.plot(s, unstressed, "-", lw=0.6, label=region)
         bottom.set_xlabel("penetration [mm]", fontsize=7)
-        for axis in (top, bottom, twin):
+        for axis in (top, bottom):
             axis.tick_params(labelsize=6)
     axes[0, 0].set_ylabel("load [N]", fontsize=7)
-    axes[1, 0].set_ylabel("base-layer particles", fontsize=7)
+    axes[1, 0].set_ylabel("unstressed particles", fontsize=7)
+    axes[1, 0].legend(fontsize=6)
     axes[0, 0].legend(fontsize=6)
     return save(fig, path)
 
