@@ -66,6 +66,11 @@ VARIANTS = (
     Variant("frictionless rod", {"body_slip": "free_slip"}),
     Variant("E = 10 MPa", {}, {"E": 1.0e7}),
     Variant("artificial viscosity 0.02", {"viscosity_alpha": 0.02}),
+    # does the viscosity hold the rod up itself, or by keeping the particles from being flagged?
+    Variant(
+        "no free-surface test, artificial viscosity 0.02",
+        {"free_surface": "none", "viscosity_alpha": 0.02},
+    ),
     # if the drops come as the base passes the bed's particle layers, they shift with the
     # start's phase against the lattice
     Variant("start 0.75 d0 above contact", gap=0.75),
