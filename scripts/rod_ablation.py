@@ -68,7 +68,7 @@ VARIANTS = (
     Variant("artificial viscosity 0.02", {"viscosity_alpha": 0.02}),
     # does the viscosity hold the rod up itself, or by keeping the particles from being flagged?
     Variant(
-        "no free-surface test, artificial viscosity 0.02",
+        "no free-surface test and artificial viscosity 0.02",
         {"free_surface": "none", "viscosity_alpha": 0.02},
     ),
     # if the drops come as the base passes the bed's particle layers, they shift with the
