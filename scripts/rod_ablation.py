@@ -44,6 +44,7 @@ from validation.journal import append_record, latest_records
 SAMPLE_TRAVEL = 0.05  # travel between samples [spacings]
 DROP_FRACTION = 0.25  # a drop: the load falls by this fraction of its recent peak [-]
 DROP_WINDOW = 0.1  # ... within this much travel [spacings]
+FIGURE_COLUMNS = 4  # variants per line of the figure
 
 
 @dataclass(frozen=True)
@@ -223,18 +224,25 @@ def figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
     from validation.figures import save
 
     shown = [v for v in VARIANTS if run_key(v, spacing) in rows]
+    columns = min(FIGURE_COLUMNS, len(shown))
+    lines = -(-len(shown) // columns)
     fig, axes = plt.subplots(
-        2,
-        len(shown),
-        figsize=(2.6 * len(shown), 4.6),
+        2 * lines,
+        columns,
+        figsize=(2.8 * columns, 3.6 * lines),
         sharex=True,
         squeeze=False,
-        gridspec_kw={"height_ratios": [2, 1]},
+        gridspec_kw={"height_ratios": [2, 1] * lines},
     )
+    for empty in range(len(shown), lines * columns):
+        line, column = divmod(empty, columns)
+        axes[2 * line, column].set_visible(False)
+        axes[2 * line + 1, column].set_visible(False)
     test = cylinder_tests.TEST_95[cylinder_tests.TEST_95[:, 0] <= case.TRAVEL + 0.01]
-    for column, variant in enumerate(shown):
+    for index, variant in enumerate(shown):
         row = rows[run_key(variant, spacing)]
-        top, bottom = axes[0, column], axes[1, column]
+        line, column = divmod(index, columns)
+        top, bottom = axes[2 * line, column], axes[2 * line + 1, column]
         top.plot(test[:, 0] * 1e3, test[:, 1], "k-", lw=1.0, label="test 95")
         top.plot(np.array(row["s_m"]) * 1e3, row["load_n"], lw=0.7, label="CRM rod")
         for drop in row["drops"]:
@@ -248,12 +256,13 @@ def figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
                     r[f"{region}_count"] * r[f"{region}_unstressed"] for r in row["samples"]
                 ]
                 bottom.plot(s, unstressed, "-", lw=0.6, label=region)
+        bottom.legend(fontsize=6)
         bottom.set_xlabel("penetration [mm]", fontsize=7)
         for axis in (top, bottom):
             axis.tick_params(labelsize=6)
-    axes[0, 0].set_ylabel("load [N]", fontsize=7)
-    axes[1, 0].set_ylabel("unstressed particles", fontsize=7)
-    axes[1, 0].legend(fontsize=6)
+    for line in range(lines):
+        axes[2 * line, 0].set_ylabel("load [N]", fontsize=7)
+        axes[2 * line + 1, 0].set_ylabel("unstressed particles", fontsize=7)
     axes[0, 0].legend(fontsize=6)
     return save(fig, path)
 
