@@ -17,8 +17,9 @@ start height changed per variant, and samples the soil next to the rod every
 For each it records the count, the fraction carrying no stress (flagged as free surface, or
 at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa]. Each run is one JSON
 line of ``<out>/journal.jsonl`` (skipped on a rerun); ``<out>/table.md`` lists the loads at
-the compared depths and the drops (a fall of more than ``DROP_FRACTION`` of the load within a
-tenth of a spacing), and ``<out>/rod_ablation_d<mm>mm.png`` draws the traces.
+the compared depths, the mean load over 25-120 mm against the test's, and the drops (a fall
+of more than ``DROP_FRACTION`` of the load within a tenth of a spacing), and
+``<out>/rod_ablation_d<mm>mm.png`` draws the traces.
 
 Usage::
 
@@ -44,6 +45,7 @@ from validation.journal import append_record, latest_records
 SAMPLE_TRAVEL = 0.05  # travel between samples [spacings]
 DROP_FRACTION = 0.25  # a drop: the load falls by this fraction of its recent peak [-]
 DROP_WINDOW = 0.1  # ... within this much travel [spacings]
+RATIO_RANGE = (0.025, 0.12)  # penetrations of the whole-press mean ratio [m]
 FIGURE_COLUMNS = 4  # variants per line of the figure
 
 
@@ -193,23 +195,40 @@ def run_key(variant: Variant, spacing: float) -> str:
     return f"{variant.name}/d0={spacing:g}"
 
 
+def mean_ratio(s: np.ndarray, load: np.ndarray) -> float:
+    """The mean of ``load`` [N] over the penetrations ``s`` [m] in ``RATIO_RANGE`` over the
+    mean of test 95's load at the same penetrations: one figure for the whole press, less
+    sensitive than a one-spacing window to where the window falls in a cycle of drops."""
+    low, high = RATIO_RANGE
+    inside = (s >= low) & (s <= high)
+    test = cylinder_tests.load_at(cylinder_tests.TEST_95, s[inside])
+    return float(np.mean(load[inside]) / np.mean(test))
+
+
 def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
-    """Markdown table: per variant the loads at the compared depths [N], the number of
-    drops and their mean depth of fall (1 - trough / peak), test 95 first."""
+    """Markdown table: per variant the loads at the compared depths [N], the
+    :func:`mean_ratio` of its trace, the number of drops and their mean depth of fall
+    (1 - trough / peak), test 95 first."""
     depths = case.COMPARED_DEPTHS
-    head = "| variant | " + " | ".join(f"{1000 * d:g} mm" for d in depths) + " | drops | fall |"
-    lines = [head, "|---|" + "---|" * (len(depths) + 2)]
+    low, high = (f"{1000 * x:g}" for x in RATIO_RANGE)
+    head = (
+        "| variant | "
+        + " | ".join(f"{1000 * d:g} mm" for d in depths)
+        + f" | mean / test, {low}-{high} mm | drops | fall |"
+    )
+    lines = [head, "|---|" + "---|" * (len(depths) + 3)]
     test = cylinder_tests.TEST_95
     measured = " | ".join(f"{float(cylinder_tests.load_at(test, d)):.0f}" for d in depths)
-    lines.append(f"| Bendix test 95 | {measured} | | |")
+    lines.append(f"| Bendix test 95 | {measured} | 1 | | |")
     for variant in VARIANTS:
         row = rows.get(run_key(variant, spacing))
         if row is None:
             continue
         loads = " | ".join(f"{row['loads'][f'{1000 * d:g} mm']:.0f}" for d in depths)
+        ratio = mean_ratio(np.array(row["s_m"]), np.array(row["load_n"]))
         falls = [1.0 - d["trough"] / d["peak"] for d in row["drops"]]
         fall = f"{np.mean(falls):.2f}" if falls else "-"
-        lines.append(f"| {variant.name} | {loads} | {len(falls)} | {fall} |")
+        lines.append(f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} |")
     return "\n".join(lines) + "\n"
 
 
