@@ -10,21 +10,23 @@ start height changed per variant, and samples the soil next to the rod every
   where the soil meets the base (d0 / 2 below the lowest markers);
 - *edge ring*: the particles between the rod's radius and one and a half spacings beyond it,
   from one and a half spacings below that plane to half a spacing above it;
-- *buried*: the particles within three spacings beyond the rod's radius, from four spacings
-  below that plane up to two and a half spacings below the bed's initial top, so that none
-  lies on the bed's free surface.
+- *buried*: the particles within the rod's radius plus three spacings of its axis, from four
+  spacings below that plane up to two and a half spacings below the bed's initial top, so
+  that none lies on the bed's free surface.
 
 For each it records the count, the fraction carrying no stress (flagged as free surface, or
 at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa]. Each run is one JSON
-line of ``<out>/journal.jsonl`` (skipped on a rerun); ``<out>/table.md`` lists the loads at
+line of ``<out>/journal.jsonl`` (skipped on a rerun); ``<out>/table_d<mm>mm.md`` lists the loads at
 the compared depths, the mean load over 25-120 mm against the test's, and the drops (a fall
 of more than ``DROP_FRACTION`` of the load within a tenth of a spacing), and
-``<out>/rod_ablation_d<mm>mm.png`` draws the traces.
+``rod_ablation_d<mm>mm.png`` in ``<out>`` (or ``--figures``) draws the traces.
 
 Usage::
 
-    python scripts/rod_ablation.py --out validation/results/rod_ablation --spacing 0.03
-    python scripts/rod_ablation.py --out validation/results/rod_ablation --only default
+    python scripts/rod_ablation.py --out validation/results/rod_ablation --spacing 0.03 \
+        --figures docs/figures/validation
+    python scripts/rod_ablation.py --out validation/results/rod_ablation --spacing 0.02 \
+        --only "default,no free-surface test" --figures docs/figures/validation
 """
 
 from __future__ import annotations
@@ -294,6 +296,7 @@ def main() -> None:
     parser.add_argument("--out", default="out/rod_ablation", help="output folder")
     parser.add_argument("--spacing", type=float, default=0.03, help="particle spacing [m]")
     parser.add_argument("--only", default="", help="comma-separated variant names to run")
+    parser.add_argument("--figures", default=None, help="folder of the figure (default: --out)")
     args = parser.parse_args()
     names = [v.name for v in VARIANTS]
     wanted = {name.strip() for name in args.only.split(",") if name.strip()}
@@ -312,8 +315,9 @@ def main() -> None:
         key = run_key(variant, args.spacing)
         done[key] = {"key": key, **run_variant(variant, args.spacing)}
         append_record(journal, done[key])
-    (out / "table.md").write_text(table(done, args.spacing))
-    figure(done, args.spacing, out / f"rod_ablation_d{1000 * args.spacing:g}mm.png")
+    (out / f"table_d{1000 * args.spacing:g}mm.md").write_text(table(done, args.spacing))
+    figures = Path(args.figures) if args.figures else out
+    figure(done, args.spacing, figures / f"rod_ablation_d{1000 * args.spacing:g}mm.png")
 
 
 if __name__ == "__main__":
