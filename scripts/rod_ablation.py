@@ -26,7 +26,8 @@ Usage::
     python scripts/rod_ablation.py --out validation/results/rod_ablation --spacing 0.03 \
         --figures docs/figures/validation
     python scripts/rod_ablation.py --out validation/results/rod_ablation --spacing 0.02 \
-        --only "default,no free-surface test" --figures docs/figures/validation
+        --only "default,no free-surface test,kernel-sum free surface" \
+        --figures docs/figures/validation
 """
 
 from __future__ import annotations
@@ -76,8 +77,7 @@ VARIANTS = (
         "no free-surface test and artificial viscosity 0.02",
         {"free_surface": "none", "viscosity_alpha": 0.02},
     ),
-    # if the drops come as the base passes the bed's particle layers, they shift with the
-    # start's phase against the lattice
+    # the same bed and depths, but the rod reaches each depth 0.3 s later: do the drops recur?
     Variant("start 0.75 d0 above contact", gap=0.75),
 )
 
@@ -119,8 +119,8 @@ def region_state(stress: np.ndarray, mask: np.ndarray) -> dict[str, float]:
     }
 
 
-class BaseSampler:
-    """The ``observe`` callback of the press: samples the base layer and the edge ring every
+class RegionSampler:
+    """The ``observe`` callback of the press: samples the regions of :func:`regions` every
     ``SAMPLE_TRAVEL`` spacings of the rod's travel. Each row holds the step's index in the
     press's arrays (``step``) and, per region, its :func:`region_state`."""
 
@@ -128,7 +128,7 @@ class BaseSampler:
         self.spacing = spacing
         self.steps = 0
         self.last_z = float("inf")
-        self.rows: list[dict[str, float]] = []
+        self.rows: list[dict[str, float | int]] = []
 
     def __call__(self, terrain: CRMTerrain, z: float) -> None:
         """Count the step; sample if the origin, now at height ``z`` [m], has moved far
@@ -141,21 +141,22 @@ class BaseSampler:
         axis = np.array([0.5 * case.BED, 0.5 * case.BED])
         masks = regions(positions, axis, z - 0.5 * self.spacing, self.spacing)
         stress = terrain.stress()
-        row: dict[str, float] = {"step": self.steps - 1}
+        row: dict[str, float | int] = {"step": self.steps - 1}
         for name, mask in masks.items():
             row |= {f"{name}_{k}": v for k, v in region_state(stress, mask).items()}
         self.rows.append(row)
 
 
 def drops(s: np.ndarray, load: np.ndarray, spacing: float) -> list[dict[str, float]]:
-    """The load's collapses: each place where ``load`` [N] falls by more than
+    """The load's collapses: each place where ``load`` [N] has fallen by at least
     ``DROP_FRACTION`` of its peak over the preceding ``DROP_WINDOW`` spacings of the
-    penetration ``s`` [m] (1-D arrays, ``s`` increasing), merged within a quarter spacing;
-    ``s``, ``peak`` and ``trough`` [N] of each."""
+    penetration ``s`` [m] (1-D arrays, ``s`` strictly increasing). Points within a quarter
+    spacing after a drop's first point belong to that drop. Each drop is its first point's
+    penetration ``s`` [m], the ``peak`` [N] before it and its lowest load ``trough`` [N]."""
     found: list[dict[str, float]] = []
+    starts = np.searchsorted(s, s - DROP_WINDOW * spacing)
     for i in range(len(s)):
-        recent = (s >= s[i] - DROP_WINDOW * spacing) & (s <= s[i])
-        peak = float(load[recent].max())
+        peak = float(load[starts[i] : i + 1].max())
         if peak <= 0.0 or load[i] > (1.0 - DROP_FRACTION) * peak:
             continue
         if found and s[i] - found[-1]["s"] < 0.25 * spacing:
@@ -172,7 +173,7 @@ def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
     started = time.perf_counter()
     soil = Soil.from_dict(case.scoria().to_dict() | variant.soil)
     settings = SPHSettings(**variant.settings) if variant.settings else None
-    sampler = BaseSampler(spacing)
+    sampler = RegionSampler(spacing)
     pushed = case.press(soil, spacing, settings=settings, gap=variant.gap, observe=sampler)
     s, load = pushed["s"], pushed["load"]
     every = max(1, len(s) // 400)
@@ -198,8 +199,8 @@ def run_key(variant: Variant, spacing: float) -> str:
 
 
 def mean_ratio(s: np.ndarray, load: np.ndarray) -> float:
-    """The mean of ``load`` [N] over the penetrations ``s`` [m] in ``RATIO_RANGE`` over the
-    mean of test 95's load at the same penetrations: one figure for the whole press, less
+    """The mean of ``load`` [N] over the penetrations ``s`` [m] in ``RATIO_RANGE`` divided by
+    the mean of test 95's load at the same penetrations: one figure for the whole press, less
     sensitive than a one-spacing window to where the window falls in a cycle of drops."""
     low, high = RATIO_RANGE
     inside = (s >= low) & (s <= high)
@@ -209,14 +210,15 @@ def mean_ratio(s: np.ndarray, load: np.ndarray) -> float:
 
 def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
     """Markdown table: per variant the loads at the compared depths [N], the
-    :func:`mean_ratio` of its trace, the number of drops and their mean depth of fall
+    :func:`mean_ratio` of its trace, the number of drops down to the case's final penetration
+    ``TRAVEL`` (the press goes half a spacing further) and their mean depth of fall
     (1 - trough / peak), test 95 first."""
     depths = case.COMPARED_DEPTHS
     low, high = (f"{1000 * x:g}" for x in RATIO_RANGE)
     head = (
         "| variant | "
         + " | ".join(f"{1000 * d:g} mm" for d in depths)
-        + f" | mean / test, {low}-{high} mm | drops | fall |"
+        + f" | mean / test, {low}-{high} mm | drops to {1000 * case.TRAVEL:g} mm | fall |"
     )
     lines = [head, "|---|" + "---|" * (len(depths) + 3)]
     test = cylinder_tests.TEST_95
@@ -228,7 +230,7 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
             continue
         loads = " | ".join(f"{row['loads'][f'{1000 * d:g} mm']:.0f}" for d in depths)
         ratio = mean_ratio(np.array(row["s_m"]), np.array(row["load_n"]))
-        falls = [1.0 - d["trough"] / d["peak"] for d in row["drops"]]
+        falls = [1.0 - d["trough"] / d["peak"] for d in row["drops"] if d["s"] <= case.TRAVEL]
         fall = f"{np.mean(falls):.2f}" if falls else "-"
         lines.append(f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} |")
     return "\n".join(lines) + "\n"
@@ -279,6 +281,7 @@ def figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
                 bottom.plot(s, unstressed, "-", lw=0.6, label=region)
         bottom.legend(fontsize=6)
         bottom.set_xlabel("penetration [mm]", fontsize=7)
+        bottom.tick_params(labelbottom=True)
         for axis in (top, bottom):
             axis.tick_params(labelsize=6)
     for line in range(lines):

@@ -22,9 +22,10 @@ def block(spacing: float) -> np.ndarray:
 def test_the_press_starts_gap_spacings_above_contact_and_the_observer_sees_every_step(
     gap: float,
 ) -> None:
-    """The first penetration, before the first step, is -gap spacings; the observer is
-    called once per step with the origin's height, which falls by speed x dt per step and
-    maps onto the returned penetration as surface + d0 / 2 - height."""
+    """The first penetration, before the first step, is -gap spacings and the last is half a
+    spacing past the travel; the observer is called once per step with the origin's height,
+    which falls by speed x dt per step and maps onto the returned penetration as
+    surface + d0 / 2 - height."""
     bed = settled_bed(Soil(), SPACING, (0.32, 0.32, 0.12), block(SPACING), 0.05, 20.0)
     seen: list[tuple[CRMTerrain, float]] = []
     s, forces = press_from_contact(
@@ -36,4 +37,5 @@ def test_the_press_starts_gap_spacings_above_contact_and_the_observer_sees_every
     assert s[0] == pytest.approx(-gap * SPACING, abs=1e-9)
     np.testing.assert_allclose(np.diff(heights), -SPEED * bed.terrain.dt, rtol=1e-6)
     np.testing.assert_allclose(s, bed.surface + 0.5 * SPACING - heights, atol=1e-12)
-    assert s[-1] >= 0.01
+    last = 0.01 + 0.5 * SPACING  # the press ends half a spacing past its travel
+    assert last - SPEED * bed.terrain.dt - 1e-9 < s[-1] <= last + 1e-9

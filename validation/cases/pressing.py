@@ -88,8 +88,9 @@ def press_from_contact(
     gap: float = 0.25,
     observe: Callable[[CRMTerrain, float], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Press a body whose lowest marker layer lies at z = 0 of its frame (a flat base) from
-    ``gap`` spacings above contact to the penetration ``travel`` [m] at ``speed`` [m/s];
+    """Press a body whose lowest marker layer lies at z = 0 of its frame (a flat base) at
+    ``speed`` [m/s] from ``gap`` spacings above contact to half a spacing past the penetration
+    ``travel`` [m], so that a window of one spacing about ``travel`` is covered;
     ``observe`` as in :func:`press_down`.
 
     The soil meets the base d0 / 2 below its lowest markers, and the surface is that of
@@ -144,8 +145,8 @@ def press_down(
         duration: longest pressing time [s].
         max_force: stop once the vertical soil force reaches this [N].
         progress: show a tqdm bar of the simulated time.
-        observe: called after every step with the terrain and the origin's height [m], for
-            diagnostics that read the soil's state as the body moves.
+        observe: called after every step with the terrain and the origin's height that step
+            moved the body to [m], for diagnostics that read the soil's state as it sinks.
 
     Returns:
         The origin's height [m] and the soil's vertical force on the body [N] (positive up)
