@@ -311,7 +311,7 @@ def figure(runs: list[dict[str, Any]], path: Path) -> Path:
                         *zip(*ok, strict=True),
                         markers[spacing] + line,
                         color=colours[spacing],
-                        mfc="none",
+                        mfc="none" if wheel == "smooth" else colours[spacing],
                         label=f"CRM, d0 = {spacing * 100:g} cm{note}{tag}",
                     )
 
