@@ -130,16 +130,16 @@ class RegionSampler:
         self.last_z = float("inf")
         self.rows: list[dict[str, float | int]] = []
 
-    def __call__(self, terrain: CRMTerrain, z: float) -> None:
-        """Count the step; sample if the origin, now at height ``z`` [m], has moved far
-        enough since the last sample."""
+    def __call__(self, terrain: CRMTerrain, origin: tuple[float, float, float]) -> None:
+        """Count the step; sample if the rod's origin, now at ``origin`` (x, y, z) [m], has
+        moved far enough down since the last sample."""
+        x, y, z = origin
         self.steps += 1
         if self.last_z - z < SAMPLE_TRAVEL * self.spacing:
             return
         self.last_z = z
         positions = terrain.positions()
-        axis = np.array([0.5 * case.BED, 0.5 * case.BED])
-        masks = regions(positions, axis, z - 0.5 * self.spacing, self.spacing)
+        masks = regions(positions, np.array([x, y]), z - 0.5 * self.spacing, self.spacing)
         stress = terrain.stress()
         row: dict[str, float | int] = {"step": self.steps - 1}
         for name, mask in masks.items():

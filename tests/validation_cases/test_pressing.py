@@ -29,7 +29,7 @@ def test_the_press_starts_gap_spacings_above_contact_and_the_observer_sees_every
     bed = settled_bed(Soil(), SPACING, (0.32, 0.32, 0.12), block(SPACING), 0.05, 20.0)
     seen: list[tuple[CRMTerrain, float]] = []
     s, forces = press_from_contact(
-        bed, SPACING, 0.01, SPEED, gap=gap, observe=lambda t, z: seen.append((t, z))
+        bed, SPACING, 0.01, SPEED, gap=gap, observe=lambda t, origin: seen.append((t, origin[2]))
     )
     heights = np.array([z for _, z in seen])
     assert len(seen) == len(s) == len(forces)

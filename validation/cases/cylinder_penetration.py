@@ -92,7 +92,7 @@ def press(
     progress: bool = False,
     settings: SPHSettings | None = None,
     gap: float = 0.25,
-    observe: Callable[[CRMTerrain, float], None] | None = None,
+    observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
 ) -> dict[str, np.ndarray | float]:
     """Settle the bed and push the rod from ``gap`` spacings above contact, with the
     terrain numerics ``settings`` (None: the solver's defaults); ``observe`` as in

@@ -86,7 +86,7 @@ def press_from_contact(
     speed: float,
     progress: bool = False,
     gap: float = 0.25,
-    observe: Callable[[CRMTerrain, float], None] | None = None,
+    observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Press a body whose lowest marker layer lies at z = 0 of its frame (a flat base) at
     ``speed`` [m/s] from ``gap`` spacings above contact to half a spacing past the penetration
@@ -131,7 +131,7 @@ def press_down(
     duration: float,
     max_force: float = float("inf"),
     progress: bool = False,
-    observe: Callable[[CRMTerrain, float], None] | None = None,
+    observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Move ``body`` (unrotated) down at ``speed`` [m/s] for ``duration`` [s], or until the
     soil pushes back with ``max_force`` [N].
@@ -145,7 +145,7 @@ def press_down(
         duration: longest pressing time [s].
         max_force: stop once the vertical soil force reaches this [N].
         progress: show a tqdm bar of the simulated time.
-        observe: called after every step with the terrain and the origin's height that step
+        observe: called after every step with the terrain and the origin (x, y, z) that step
             moved the body to [m], for diagnostics that read the soil's state as it sinks.
 
     Returns:
@@ -164,7 +164,7 @@ def press_down(
             heights.append(z)
             forces.append(float(force[2]))
             if observe is not None:
-                observe(terrain, z)
+                observe(terrain, (x, y, z))
             bar.update(round(terrain.dt, 4))
             if forces[-1] >= max_force:
                 break
