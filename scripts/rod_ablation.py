@@ -15,11 +15,26 @@ start height changed per variant, and samples the soil next to the rod every
   that none lies on the bed's free surface.
 
 For each it records the count, the fraction carrying no stress (flagged as free surface, or
-at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa]. Each run is one JSON
-line of ``<out>/journal.jsonl`` (skipped on a rerun); ``<out>/table_d<mm>mm.md`` lists the loads at
-the compared depths, the mean load over 25-120 mm against the test's, and the drops (a fall
-of more than ``DROP_FRACTION`` of the load within a tenth of a spacing), and
-``rod_ablation_d<mm>mm.png`` in ``<out>`` (or ``--figures``) draws the traces.
+at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa].
+
+A particle's stress is exactly zero at the end of a step in which the free-surface test flagged
+it (or the tension cut-off struck it), and is rebuilt from zero by the next step's rate, so a
+sample every hundred steps misses a strike that lasts a step or two. :class:`StrikeCounter`
+therefore looks at every step: within ``WINDOW_RADIUS`` spacings of the rod's axis and down to
+``WINDOW_DEPTH`` spacings below its base, it counts the *covered* particles with zero stress.
+A particle is covered when it lies under the rod's base (within its radius) or at least one
+spacing below the surface of its d0 x d0 column and of the eight columns around it (each
+column's highest particle; columns under the base do not count), so that particles on the
+bed's top layer and on the slopes of the heave around the rod, which the test may flag by
+design, are left out. It keeps the count per step and a map, in the rod's frame
+(distance from the axis, height above the plane where the soil meets the base), of the share of
+covered particle-steps without stress.
+
+Each run is one JSON line of ``<out>/journal.jsonl`` (skipped on a rerun);
+``<out>/table_d<mm>mm.md`` lists the loads at the compared depths, the mean load over 25-120 mm
+against the test's, the drops (a fall of more than ``DROP_FRACTION`` of the load within a
+tenth of a spacing) and the strikes; ``rod_ablation_d<mm>mm.png`` in ``<out>`` (or
+``--figures``) draws the traces and ``rod_strikes_d<mm>mm.png`` the strike maps.
 
 Usage::
 
@@ -50,17 +65,21 @@ DROP_FRACTION = 0.25  # a drop: the load falls by this fraction of its recent pe
 DROP_WINDOW = 0.1  # ... within this much travel [spacings]
 RATIO_RANGE = (0.025, 0.12)  # penetrations of the whole-press mean ratio [m]
 FIGURE_COLUMNS = 4  # variants per line of the figure
+WINDOW_RADIUS = 6.0  # strike window: distance beyond the rod's radius [spacings]
+WINDOW_DEPTH = 8.0  # ... and depth below the rod's base [spacings]
+MAP_BIN = 0.5  # cell of the strike map [spacings]
 
 
 @dataclass(frozen=True)
 class Variant:
-    """One change against the case: terrain settings, soil fields, or the height above
-    contact the rod starts from [spacings]."""
+    """One change against the case: terrain settings, soil fields, the height above
+    contact the rod starts from [spacings], or its speed [m/s]."""
 
     name: str
     settings: dict[str, Any] = field(default_factory=dict)
     soil: dict[str, float] = field(default_factory=dict)
     gap: float = 0.25
+    speed: float = case.SPEED
 
 
 VARIANTS = (
@@ -79,6 +98,10 @@ VARIANTS = (
     ),
     # the same bed and depths, but the rod reaches each depth 0.3 s later: do the drops recur?
     Variant("start 0.75 d0 above contact", gap=0.75),
+    # the scoria's friction has no rate dependence: does the load follow the speed, as a
+    # viscous stress would?
+    Variant("press at 2.5 cm/s", speed=0.025),
+    Variant("press at 10 cm/s", speed=0.1),
 )
 
 
@@ -147,6 +170,99 @@ class RegionSampler:
         self.rows.append(row)
 
 
+def local_surface(
+    positions: np.ndarray, axis_xy: tuple[float, float], radius: float, spacing: float
+) -> np.ndarray:
+    """Per particle, the lowest surface among its d0 x d0 column and the eight around it
+    [m], a column's surface being its highest particle; columns whose centre lies within
+    ``radius`` of the rod's axis ``axis_xy`` [m] are under the rod and count as infinitely
+    high. ``positions`` (n, 3) [m], world frame; the bed's outermost columns borrow the
+    surface of their inner neighbours (the walls close them)."""
+    cells = np.floor((positions[:, :2] - axis_xy) / spacing).astype(np.int64)
+    first = cells.min(axis=0)
+    cells -= first
+    top = np.full(cells.max(axis=0) + 1, -np.inf)
+    np.maximum.at(top, (cells[:, 0], cells[:, 1]), positions[:, 2])
+    centres = [(first[k] + np.arange(top.shape[k]) + 0.5) * spacing for k in range(2)]
+    under_rod = np.hypot(*np.meshgrid(*centres, indexing="ij")) <= radius
+    top[under_rod] = np.inf
+    padded = np.pad(top, 1, mode="edge")
+    rows, columns = top.shape
+    lowest = np.min(
+        [padded[i : i + rows, j : j + columns] for i in range(3) for j in range(3)], axis=0
+    )
+    return lowest[cells[:, 0], cells[:, 1]]
+
+
+class StrikeCounter:
+    """The ``observe`` callback of the press: counts, every step, the covered particles
+    without stress near the rod (module docstring) and maps them in the rod's frame.
+
+    Attributes:
+        counts: per step, the number of covered particles without stress in the window.
+        occupied, struck: (radial, vertical) histograms of covered particle-steps and of
+            those without stress, from the first step with the base below the bed's surface;
+            the bins are ``r_edges`` [m] from the axis and ``z_edges`` [m] above the plane
+            where the soil meets the base.
+    """
+
+    def __init__(self, spacing: float) -> None:
+        self.spacing = spacing
+        radius = 0.5 * cylinder_tests.DIAMETER
+        step = MAP_BIN * spacing
+        self.r_edges = np.arange(0.0, radius + WINDOW_RADIUS * spacing + 0.5 * step, step)
+        self.z_edges = np.arange(-WINDOW_DEPTH * spacing, 6.0 * spacing + 0.5 * step, step)
+        shape = (len(self.r_edges) - 1, len(self.z_edges) - 1)
+        self.occupied = np.zeros(shape)
+        self.struck = np.zeros(shape)
+        self.counts: list[int] = []
+        self.surface = float("nan")
+
+    def __call__(self, terrain: CRMTerrain, origin: tuple[float, float, float]) -> None:
+        """Count the strikes of the step that moved the rod's origin to ``origin`` (x, y, z)
+        [m]; map them once the base has reached the bed's surface."""
+        d0 = self.spacing
+        x, y, z = origin
+        contact_z = z - 0.5 * d0
+        positions = terrain.positions()
+        if not self.counts:
+            self.surface = float(positions[:, 2].max()) + 0.5 * d0
+        radius = 0.5 * cylinder_tests.DIAMETER
+        r = np.hypot(positions[:, 0] - x, positions[:, 1] - y)
+        height = positions[:, 2] - contact_z
+        depth = local_surface(positions, (x, y), radius, d0) - positions[:, 2]
+        near = (r <= radius + WINDOW_RADIUS * d0) & (height >= -WINDOW_DEPTH * d0)
+        covered = near & ((r <= radius) | (depth >= d0))
+        unstressed = np.all(terrain.stress().reshape(-1, 9) == 0.0, axis=1)
+        struck = covered & unstressed
+        self.counts.append(int(struck.sum()))
+        if self.surface - contact_z >= 0.0:
+            bins = (self.r_edges, self.z_edges)
+            self.occupied += np.histogram2d(r[covered], height[covered], bins)[0]
+            self.struck += np.histogram2d(r[struck], height[struck], bins)[0]
+
+
+def strike_summary(s: np.ndarray, counter: StrikeCounter) -> dict[str, Any]:
+    """The journal's record of ``counter``: its per-step counts averaged over bins of
+    ``SAMPLE_TRAVEL`` spacings of the penetration ``s`` [m] (one entry per step), and its map.
+    """
+    counts = np.asarray(counter.counts, dtype=float)
+    width = SAMPLE_TRAVEL * counter.spacing
+    index = np.floor((s - s[0]) / width).astype(int)
+    sums = np.bincount(index, weights=counts)
+    steps = np.bincount(index)
+    kept = steps > 0
+    centres = s[0] + (np.arange(len(steps)) + 0.5) * width
+    return {
+        "s": centres[kept].round(5).tolist(),
+        "per_step": (sums[kept] / steps[kept]).round(3).tolist(),
+        "r_edges": counter.r_edges.round(5).tolist(),
+        "z_edges": counter.z_edges.round(5).tolist(),
+        "occupied": counter.occupied.astype(int).tolist(),
+        "struck": counter.struck.astype(int).tolist(),
+    }
+
+
 def drops(s: np.ndarray, load: np.ndarray, spacing: float) -> list[dict[str, float]]:
     """The load's collapses: each place where ``load`` [N] has fallen by at least
     ``DROP_FRACTION`` of its peak over the preceding ``DROP_WINDOW`` spacings of the
@@ -169,12 +285,20 @@ def drops(s: np.ndarray, load: np.ndarray, spacing: float) -> list[dict[str, flo
 def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
     """Press the rod with ``variant``'s change; the journal record (loads at the compared
     depths [N], drops, the trace thinned to about 400 points, the samples with their
-    penetration ``s`` [m])."""
+    penetration ``s`` [m]) and the strikes (:func:`strike_summary`)."""
     started = time.perf_counter()
     soil = Soil.from_dict(case.scoria().to_dict() | variant.soil)
     settings = SPHSettings(**variant.settings) if variant.settings else None
     sampler = RegionSampler(spacing)
-    pushed = case.press(soil, spacing, settings=settings, gap=variant.gap, observe=sampler)
+    counter = StrikeCounter(spacing)
+
+    def observe(terrain: CRMTerrain, origin: tuple[float, float, float]) -> None:
+        sampler(terrain, origin)
+        counter(terrain, origin)
+
+    pushed = case.press(
+        soil, spacing, settings=settings, gap=variant.gap, observe=observe, speed=variant.speed
+    )
     s, load = pushed["s"], pushed["load"]
     every = max(1, len(s) // 400)
     samples = [{"s": float(s[row["step"]]), **row} for row in sampler.rows]
@@ -189,6 +313,7 @@ def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
         "s_m": s[::every].round(5).tolist(),
         "load_n": load[::every].round(2).tolist(),
         "samples": samples,
+        "strikes": strike_summary(s, counter),
         "wall_s": time.perf_counter() - started,
     }
 
@@ -208,22 +333,40 @@ def mean_ratio(s: np.ndarray, load: np.ndarray) -> float:
     return float(np.mean(load[inside]) / np.mean(test))
 
 
+def strike_rates(row: dict[str, Any], spacing: float) -> tuple[float, float]:
+    """From a journal ``row`` with strikes: the mean number of covered particles without
+    stress per step over ``RATIO_RANGE``, and its mean over the ``DROP_WINDOW`` spacings
+    before each drop (NaN without drops)."""
+    s = np.array(row["strikes"]["s"])
+    per_step = np.array(row["strikes"]["per_step"])
+    low, high = RATIO_RANGE
+    overall = float(per_step[(s >= low) & (s <= high)].mean())
+    before = [
+        per_step[(s >= d["s"] - DROP_WINDOW * spacing) & (s <= d["s"])]
+        for d in row["drops"]
+        if d["s"] <= case.TRAVEL
+    ]
+    before = [b for b in before if len(b)]
+    return overall, float(np.mean(np.concatenate(before))) if before else float("nan")
+
+
 def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
     """Markdown table: per variant the loads at the compared depths [N], the
     :func:`mean_ratio` of its trace, the number of drops down to the case's final penetration
-    ``TRAVEL`` (the press goes half a spacing further) and their mean depth of fall
-    (1 - trough / peak), test 95 first."""
+    ``TRAVEL`` (the press goes half a spacing further), their mean depth of fall
+    (1 - trough / peak) and, for runs with strikes, the :func:`strike_rates`; test 95 first."""
     depths = case.COMPARED_DEPTHS
     low, high = (f"{1000 * x:g}" for x in RATIO_RANGE)
     head = (
         "| variant | "
         + " | ".join(f"{1000 * d:g} mm" for d in depths)
-        + f" | mean / test, {low}-{high} mm | drops to {1000 * case.TRAVEL:g} mm | fall |"
+        + f" | mean / test, {low}-{high} mm | drops to {1000 * case.TRAVEL:g} mm | fall"
+        + " | strikes per step | before drops |"
     )
-    lines = [head, "|---|" + "---|" * (len(depths) + 3)]
+    lines = [head, "|---|" + "---|" * (len(depths) + 5)]
     test = cylinder_tests.TEST_95
     measured = " | ".join(f"{float(cylinder_tests.load_at(test, d)):.0f}" for d in depths)
-    lines.append(f"| Bendix test 95 | {measured} | 1 | | |")
+    lines.append(f"| Bendix test 95 | {measured} | 1 | | | | |")
     for variant in VARIANTS:
         row = rows.get(run_key(variant, spacing))
         if row is None:
@@ -232,7 +375,13 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         ratio = mean_ratio(np.array(row["s_m"]), np.array(row["load_n"]))
         falls = [1.0 - d["trough"] / d["peak"] for d in row["drops"] if d["s"] <= case.TRAVEL]
         fall = f"{np.mean(falls):.2f}" if falls else "-"
-        lines.append(f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} |")
+        strikes = "- | -"
+        if "strikes" in row:
+            overall, before = strike_rates(row, spacing)
+            strikes = f"{overall:.2f} | {before:.2f}"
+        lines.append(
+            f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} | {strikes} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -291,6 +440,63 @@ def figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
     return save(fig, path)
 
 
+def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
+    """Per variant with strikes: the map of the share of covered particle-steps without
+    stress around the rod (its outline drawn), and below it the strikes per step against
+    penetration with the load and the drops."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from validation.figures import save
+
+    shown = [v for v in VARIANTS if "strikes" in rows.get(run_key(v, spacing), {})]
+    fig, axes = plt.subplots(
+        2,
+        len(shown),
+        figsize=(3.0 * len(shown), 5.4),
+        squeeze=False,
+        gridspec_kw={"height_ratios": [3, 2]},
+    )
+    radius = 0.5 * cylinder_tests.DIAMETER
+    for column, variant in enumerate(shown):
+        row = rows[run_key(variant, spacing)]
+        strikes = row["strikes"]
+        top, bottom = axes[0, column], axes[1, column]
+        occupied = np.array(strikes["occupied"], dtype=float)
+        share = np.where(
+            occupied > 0, np.array(strikes["struck"]) / np.maximum(occupied, 1), np.nan
+        )
+        image = top.pcolormesh(
+            np.array(strikes["r_edges"]) * 1e3,
+            np.array(strikes["z_edges"]) * 1e3,
+            share.T,
+            vmin=0.0,
+            vmax=0.2,
+            cmap="magma_r",
+        )
+        top.plot([radius * 1e3] * 2 + [0.0], [top.get_ylim()[1], 0.0, 0.0], "c-", lw=1.0)
+        top.set_title(variant.name, fontsize=7)
+        top.set_xlabel("distance from the axis [mm]", fontsize=7)
+        s = np.array(strikes["s"]) * 1e3
+        bottom.plot(s, strikes["per_step"], "r-", lw=0.6)
+        bottom.set_xlabel("penetration [mm]", fontsize=7)
+        load = bottom.twinx()
+        load.plot(np.array(row["s_m"]) * 1e3, row["load_n"], "k-", lw=0.5)
+        load.tick_params(labelsize=6)
+        for drop in row["drops"]:
+            bottom.axvline(drop["s"] * 1e3, color="0.6", lw=0.4, ls=":")
+        if column == len(shown) - 1:
+            load.set_ylabel("load [N]", fontsize=7)
+            fig.colorbar(image, ax=top).ax.tick_params(labelsize=6)
+        for axis in (top, bottom):
+            axis.tick_params(labelsize=6)
+    axes[0, 0].set_ylabel("height above the base [mm]", fontsize=7)
+    axes[1, 0].set_ylabel("covered particles without stress", fontsize=7)
+    return save(fig, path)
+
+
 def main() -> None:
     """Run the missing variants, then write the table and the figure."""
     from tqdm import tqdm
@@ -320,7 +526,10 @@ def main() -> None:
         append_record(journal, done[key])
     (out / f"table_d{1000 * args.spacing:g}mm.md").write_text(table(done, args.spacing))
     figures = Path(args.figures) if args.figures else out
-    figure(done, args.spacing, figures / f"rod_ablation_d{1000 * args.spacing:g}mm.png")
+    millimetres = f"{1000 * args.spacing:g}"
+    figure(done, args.spacing, figures / f"rod_ablation_d{millimetres}mm.png")
+    if any("strikes" in done.get(run_key(v, args.spacing), {}) for v in VARIANTS):
+        strike_figure(done, args.spacing, figures / f"rod_strikes_d{millimetres}mm.png")
 
 
 if __name__ == "__main__":

@@ -93,10 +93,11 @@ def press(
     settings: SPHSettings | None = None,
     gap: float = 0.25,
     observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
+    speed: float = SPEED,
 ) -> dict[str, np.ndarray | float]:
-    """Settle the bed and push the rod from ``gap`` spacings above contact, with the
-    terrain numerics ``settings`` (None: the solver's defaults); ``observe`` as in
-    :func:`validation.cases.pressing.press_down`.
+    """Settle the bed and push the rod from ``gap`` spacings above contact at ``speed``
+    [m/s], with the terrain numerics ``settings`` (None: the solver's defaults); ``observe``
+    as in :func:`validation.cases.pressing.press_down`.
 
     Returns:
         ``s``: penetration [m] and ``load``: the soil's vertical force scaled to the
@@ -105,7 +106,7 @@ def press(
     """
     markers = rod_markers(tests.DIAMETER, ROD_LENGTH, spacing)
     bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING, settings)
-    s, forces = press_from_contact(bed, spacing, TRAVEL, SPEED, progress, gap, observe)
+    s, forces = press_from_contact(bed, spacing, TRAVEL, speed, progress, gap, observe)
     area = cross_section(markers, spacing)
     return {
         "s": s,
