@@ -58,7 +58,7 @@ import numpy as np
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
 from validation.cases import cylinder_penetration as case
 from validation.cases import cylinder_tests
-from validation.journal import append_record, latest_records
+from validation.journal import append_record, latest_records, thinned
 
 SAMPLE_TRAVEL = 0.05  # travel between samples [spacings]
 DROP_FRACTION = 0.25  # a drop: the load falls by this fraction of its recent peak [-]
@@ -300,7 +300,6 @@ def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
         soil, spacing, settings=settings, gap=variant.gap, observe=observe, speed=variant.speed
     )
     s, load = pushed["s"], pushed["load"]
-    every = max(1, len(s) // 400)
     samples = [{"s": float(s[row["step"]]), **row} for row in sampler.rows]
     return {
         "variant": variant.name,
@@ -310,8 +309,8 @@ def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
             for depth in case.COMPARED_DEPTHS
         },
         "drops": drops(s, load, spacing),
-        "s_m": s[::every].round(5).tolist(),
-        "load_n": load[::every].round(2).tolist(),
+        "s_m": thinned(s, 5, points=400),
+        "load_n": thinned(load, 2, points=400),
         "samples": samples,
         "strikes": strike_summary(s, counter),
         "wall_s": time.perf_counter() - started,

@@ -10,6 +10,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 
 def read_journal(path: Path) -> list[dict[str, Any]]:
     """Every record of the journal at ``path`` (empty if it does not exist yet)."""
@@ -37,3 +39,10 @@ def append_record(path: Path, record: dict[str, Any]) -> None:
     with path.open("a") as stream:
         stream.write(json.dumps(record, sort_keys=True) + "\n")
         stream.flush()
+
+
+def thinned(values: np.ndarray, decimals: int, points: int = 200) -> list[float]:
+    """A 1-D trace cut to about ``points`` evenly strided entries and rounded to
+    ``decimals``, for a journal record; traces of equal length keep matching entries."""
+    every = max(1, len(values) // points)
+    return values[::every].round(decimals).tolist()

@@ -9,7 +9,13 @@ import pytest
 
 from validation.cases import at_rest, bearing_theory, column_laws
 from validation.deposit import measure_deposit
-from validation.journal import append_record, finished_keys, latest_records, read_journal
+from validation.journal import (
+    append_record,
+    finished_keys,
+    latest_records,
+    read_journal,
+    thinned,
+)
 
 
 def lattice_cone(radius: float, height: float, spacing: float) -> np.ndarray:
@@ -105,3 +111,12 @@ def test_the_journal_keeps_finished_runs(tmp_path) -> None:
     assert {k: r["value"] for k, r in latest_records(journal).items()} == {"a": 3, "b": 2}
     with pytest.raises(ValueError):
         append_record(journal, {"value": 3})
+
+
+def test_a_thinned_trace_keeps_evenly_strided_entries_of_equal_length_traces() -> None:
+    s = np.linspace(0.0, 1.0, 1001)
+    load = 3.0 * s
+    kept_s, kept_load = thinned(s, 5), thinned(load, 5)
+    assert len(kept_s) == len(kept_load) == 201  # stride 1001 // 200 = 5
+    assert np.allclose(kept_load, 3.0 * np.array(kept_s))
+    assert thinned(s[:150], 3) == s[:150].round(3).tolist()  # short traces stay whole

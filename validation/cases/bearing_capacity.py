@@ -24,6 +24,7 @@ from rover_terrain_env.terrain import Soil
 from validation.cases import bearing_theory
 from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
 from validation.figures import save
+from validation.journal import thinned
 from validation.result import CaseResult, Comparison
 
 BED = 0.5  # side of the square bed [m]
@@ -111,7 +112,6 @@ def run(spacing: float, out_dir: Path, progress: bool = False) -> CaseResult:
         "Meyerhof 1963, Hansen 1970, Vesic 1973",
     )
     path = figure(pushed, soil, out_dir / f"bearing_d{spacing * 1000:g}mm.png", spacing)
-    every = max(1, len(pushed["s"]) // 200)
     details = {
         "soil": soil.to_dict(),
         "friction_angle_deg": angles.triaxial_compression,
@@ -119,8 +119,8 @@ def run(spacing: float, out_dir: Path, progress: bool = False) -> CaseResult:
         "speed_m_s": SPEED,
         "theory_pa": theory,
         "theory_plane_strain_collapse_pa": theory_at(angles.steady_shear, soil, width, depth),
-        "s_m": pushed["s"][::every].round(5).tolist(),
-        "q_pa": pushed["q"][::every].round(1).tolist(),
+        "s_m": thinned(pushed["s"], 5),
+        "q_pa": thinned(pushed["q"], 1),
     }
     return CaseResult(
         "bearing-capacity", spacing, [comparison], str(path), details, time.perf_counter() - started

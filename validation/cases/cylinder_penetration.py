@@ -37,6 +37,7 @@ from rover_terrain_env.validation import check_choice
 from validation.cases import cylinder_tests as tests
 from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
 from validation.figures import save
+from validation.journal import thinned
 from validation.result import CaseResult, Comparison
 
 BED = 18 * 0.0254  # side of the square bed: the report's standard bin's width [m]
@@ -183,7 +184,6 @@ def run(
     pushed = press(soil, spacing, progress)
     suffix = "" if friction_mapping == "direct_shear" else f"_{friction_mapping}"
     path = figure(pushed, out_dir / f"cylinder_d{spacing * 1000:g}mm{suffix}.png", spacing)
-    every = max(1, len(pushed["s"]) // 200)
     details = {
         "soil": soil.to_dict(),
         "friction_angle_deg": tests.SOIL_FRICTION_DEG,
@@ -193,8 +193,8 @@ def run(
         "speed_m_s": SPEED,
         "bed_m": [BED, BED, DEPTH],
         "relative_band": tests.relative_band(),
-        "s_m": pushed["s"][::every].round(5).tolist(),
-        "load_n": pushed["load"][::every].round(2).tolist(),
+        "s_m": thinned(pushed["s"], 5),
+        "load_n": thinned(pushed["load"], 2),
     }
     return CaseResult(
         "cylinder-penetration",

@@ -41,7 +41,7 @@ from validation.cases.wheel_tests import (
     wheel_design,
 )
 from validation.figures import save
-from validation.journal import append_record, latest_records
+from validation.journal import append_record, latest_records, thinned
 from validation.result import CaseResult, Comparison
 
 if TYPE_CHECKING:
@@ -191,7 +191,6 @@ def simulate_press(
         float(sinkage[np.argmax(smooth >= load)]) if np.any(smooth >= load) else math.nan
         for load in STATIC_COMPARED_N
     ]
-    every = max(1, len(forces) // 200)
     return {
         "kind": "press",
         "wheel": "smooth",
@@ -204,8 +203,8 @@ def simulate_press(
         "sinkage_at_loads_m": carried,
         "formula_set": bed.terrain.settings.formula_set,
         "wall_s": time.perf_counter() - started,
-        "sinkage_m": sinkage[::every].round(5).tolist(),
-        "force_n": forces[::every].round(3).tolist(),
+        "sinkage_m": thinned(sinkage, 5),
+        "force_n": thinned(forces, 3),
     }
 
 
