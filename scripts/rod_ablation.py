@@ -24,11 +24,11 @@ therefore looks at every step: within ``WINDOW_RADIUS`` spacings of the rod's ax
 ``WINDOW_DEPTH`` spacings below its base, it counts the *covered* particles with zero stress.
 A particle is covered when it lies under the rod's base (within its radius) or at least one
 spacing below the surface of its d0 x d0 column and of the eight columns around it (each
-column's highest particle; columns under the base do not count), so that particles on the
+column's highest particle; columns reaching under the base do not count), so that particles on the
 bed's top layer and on the slopes of the heave around the rod, which the test may flag by
-design, are left out. It keeps the count per step and a map, in the rod's frame
-(distance from the axis, height above the plane where the soil meets the base), of the share of
-covered particle-steps without stress.
+design, are counted apart as *exposed*. For each class it keeps the count per step and a map,
+in the rod's frame (distance from the axis, height above the plane where the soil meets the
+base), of the share of particle-steps without stress.
 
 Each run is one JSON line of ``<out>/journal.jsonl`` (skipped on a rerun);
 ``<out>/table_d<mm>mm.md`` lists the loads at the compared depths, the mean load over 25-120 mm
@@ -68,6 +68,7 @@ FIGURE_COLUMNS = 4  # variants per line of the figure
 WINDOW_RADIUS = 6.0  # strike window: distance beyond the rod's radius [spacings]
 WINDOW_DEPTH = 8.0  # ... and depth below the rod's base [spacings]
 MAP_BIN = 0.5  # cell of the strike map [spacings]
+CLASSES = ("covered", "exposed")  # the particles of the strike window (module docstring)
 
 
 @dataclass(frozen=True)
@@ -174,18 +175,19 @@ def local_surface(
     positions: np.ndarray, axis_xy: tuple[float, float], radius: float, spacing: float
 ) -> np.ndarray:
     """Per particle, the lowest surface among its d0 x d0 column and the eight around it
-    [m], a column's surface being its highest particle; columns whose centre lies within
-    ``radius`` of the rod's axis ``axis_xy`` [m] are under the rod and count as infinitely
-    high. ``positions`` (n, 3) [m], world frame; the bed's outermost columns borrow the
-    surface of their inner neighbours (the walls close them)."""
+    [m], a column's surface being its highest particle. Columns that reach under the rod
+    (their centre within ``radius`` + d0 / 2 of its axis ``axis_xy`` [m]) and columns
+    without particles (the settled lattice leaves some cells empty) do not count.
+    ``positions`` (n, 3) [m], world frame; the bed's outermost columns borrow the surface of
+    their inner neighbours (the walls close them)."""
     cells = np.floor((positions[:, :2] - axis_xy) / spacing).astype(np.int64)
     first = cells.min(axis=0)
     cells -= first
     top = np.full(cells.max(axis=0) + 1, -np.inf)
     np.maximum.at(top, (cells[:, 0], cells[:, 1]), positions[:, 2])
     centres = [(first[k] + np.arange(top.shape[k]) + 0.5) * spacing for k in range(2)]
-    under_rod = np.hypot(*np.meshgrid(*centres, indexing="ij")) <= radius
-    top[under_rod] = np.inf
+    under_rod = np.hypot(*np.meshgrid(*centres, indexing="ij")) <= radius + 0.5 * spacing
+    top[under_rod | np.isneginf(top)] = np.inf
     padded = np.pad(top, 1, mode="edge")
     rows, columns = top.shape
     lowest = np.min(
@@ -195,15 +197,17 @@ def local_surface(
 
 
 class StrikeCounter:
-    """The ``observe`` callback of the press: counts, every step, the covered particles
-    without stress near the rod (module docstring) and maps them in the rod's frame.
+    """The ``observe`` callback of the press: counts, every step, the covered and the
+    exposed particles without stress near the rod (module docstring) and maps them in the
+    rod's frame.
 
     Attributes:
-        counts: per step, the number of covered particles without stress in the window.
-        occupied, struck: (radial, vertical) histograms of covered particle-steps and of
-            those without stress, from the first step with the base below the bed's surface;
-            the bins are ``r_edges`` [m] from the axis and ``z_edges`` [m] above the plane
-            where the soil meets the base.
+        counts: per class of ``CLASSES``, the number of its particles without stress in the
+            window, one entry per step.
+        occupied, struck: per class, (radial, vertical) histograms of its particle-steps and
+            of those without stress, from the first step with the base below the bed's
+            surface; the bins are ``r_edges`` [m] from the axis and ``z_edges`` [m] above the
+            plane where the soil meets the base.
     """
 
     def __init__(self, spacing: float) -> None:
@@ -213,9 +217,9 @@ class StrikeCounter:
         self.r_edges = np.arange(0.0, radius + WINDOW_RADIUS * spacing + 0.5 * step, step)
         self.z_edges = np.arange(-WINDOW_DEPTH * spacing, 6.0 * spacing + 0.5 * step, step)
         shape = (len(self.r_edges) - 1, len(self.z_edges) - 1)
-        self.occupied = np.zeros(shape)
-        self.struck = np.zeros(shape)
-        self.counts: list[int] = []
+        self.occupied = {name: np.zeros(shape) for name in CLASSES}
+        self.struck = {name: np.zeros(shape) for name in CLASSES}
+        self.counts: dict[str, list[int]] = {name: [] for name in CLASSES}
         self.surface = float("nan")
 
     def __call__(self, terrain: CRMTerrain, origin: tuple[float, float, float]) -> None:
@@ -225,41 +229,46 @@ class StrikeCounter:
         x, y, z = origin
         contact_z = z - 0.5 * d0
         positions = terrain.positions()
-        if not self.counts:
+        if not self.counts["covered"]:
             self.surface = float(positions[:, 2].max()) + 0.5 * d0
         radius = 0.5 * cylinder_tests.DIAMETER
         r = np.hypot(positions[:, 0] - x, positions[:, 1] - y)
         height = positions[:, 2] - contact_z
         depth = local_surface(positions, (x, y), radius, d0) - positions[:, 2]
         near = (r <= radius + WINDOW_RADIUS * d0) & (height >= -WINDOW_DEPTH * d0)
-        covered = near & ((r <= radius) | (depth >= d0))
+        covered = (r <= radius) | (depth >= d0)
         unstressed = np.all(terrain.stress().reshape(-1, 9) == 0.0, axis=1)
-        struck = covered & unstressed
-        self.counts.append(int(struck.sum()))
-        if self.surface - contact_z >= 0.0:
-            bins = (self.r_edges, self.z_edges)
-            self.occupied += np.histogram2d(r[covered], height[covered], bins)[0]
-            self.struck += np.histogram2d(r[struck], height[struck], bins)[0]
+        bins = (self.r_edges, self.z_edges)
+        for name, members in (("covered", near & covered), ("exposed", near & ~covered)):
+            struck = members & unstressed
+            self.counts[name].append(int(struck.sum()))
+            if self.surface - contact_z >= 0.0:
+                self.occupied[name] += np.histogram2d(r[members], height[members], bins)[0]
+                self.struck[name] += np.histogram2d(r[struck], height[struck], bins)[0]
 
 
 def strike_summary(s: np.ndarray, counter: StrikeCounter) -> dict[str, Any]:
-    """The journal's record of ``counter``: its per-step counts averaged over bins of
-    ``SAMPLE_TRAVEL`` spacings of the penetration ``s`` [m] (one entry per step), and its map.
-    """
-    counts = np.asarray(counter.counts, dtype=float)
+    """The journal's record of ``counter``: per class, its per-step counts averaged over bins
+    of ``SAMPLE_TRAVEL`` spacings of the penetration ``s`` [m] (one entry per step), and its
+    maps."""
     width = SAMPLE_TRAVEL * counter.spacing
     index = np.floor((s - s[0]) / width).astype(int)
-    sums = np.bincount(index, weights=counts)
     steps = np.bincount(index)
     kept = steps > 0
     centres = s[0] + (np.arange(len(steps)) + 0.5) * width
+    per_step = {
+        name: (np.bincount(index, weights=counter.counts[name])[kept] / steps[kept])
+        .round(3)
+        .tolist()
+        for name in CLASSES
+    }
     return {
         "s": centres[kept].round(5).tolist(),
-        "per_step": (sums[kept] / steps[kept]).round(3).tolist(),
+        "per_step": per_step,
         "r_edges": counter.r_edges.round(5).tolist(),
         "z_edges": counter.z_edges.round(5).tolist(),
-        "occupied": counter.occupied.astype(int).tolist(),
-        "struck": counter.struck.astype(int).tolist(),
+        "occupied": {name: counter.occupied[name].astype(int).tolist() for name in CLASSES},
+        "struck": {name: counter.struck[name].astype(int).tolist() for name in CLASSES},
     }
 
 
@@ -332,12 +341,12 @@ def mean_ratio(s: np.ndarray, load: np.ndarray) -> float:
     return float(np.mean(load[inside]) / np.mean(test))
 
 
-def strike_rates(row: dict[str, Any], spacing: float) -> tuple[float, float]:
-    """From a journal ``row`` with strikes: the mean number of covered particles without
-    stress per step over ``RATIO_RANGE``, and its mean over the ``DROP_WINDOW`` spacings
-    before each drop (NaN without drops)."""
+def strike_rates(row: dict[str, Any], spacing: float, name: str) -> tuple[float, float]:
+    """From a journal ``row`` with strikes: the mean number of particles of class ``name``
+    without stress per step over ``RATIO_RANGE``, and its mean over the ``DROP_WINDOW``
+    spacings before each drop (NaN without drops)."""
     s = np.array(row["strikes"]["s"])
-    per_step = np.array(row["strikes"]["per_step"])
+    per_step = np.array(row["strikes"]["per_step"][name])
     low, high = RATIO_RANGE
     overall = float(per_step[(s >= low) & (s <= high)].mean())
     before = [
@@ -360,12 +369,13 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         "| variant | "
         + " | ".join(f"{1000 * d:g} mm" for d in depths)
         + f" | mean / test, {low}-{high} mm | drops to {1000 * case.TRAVEL:g} mm | fall"
-        + " | strikes per step | before drops |"
+        + "".join(f" | {name} strikes per step | before drops" for name in CLASSES)
+        + " |"
     )
-    lines = [head, "|---|" + "---|" * (len(depths) + 5)]
+    lines = [head, "|---|" + "---|" * (len(depths) + 3 + 2 * len(CLASSES))]
     test = cylinder_tests.TEST_95
     measured = " | ".join(f"{float(cylinder_tests.load_at(test, d)):.0f}" for d in depths)
-    lines.append(f"| Bendix test 95 | {measured} | 1 | | | | |")
+    lines.append(f"| Bendix test 95 | {measured} | 1 | |" + " | |" * len(CLASSES) + " |")
     for variant in VARIANTS:
         row = rows.get(run_key(variant, spacing))
         if row is None:
@@ -374,10 +384,10 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         ratio = mean_ratio(np.array(row["s_m"]), np.array(row["load_n"]))
         falls = [1.0 - d["trough"] / d["peak"] for d in row["drops"] if d["s"] <= case.TRAVEL]
         fall = f"{np.mean(falls):.2f}" if falls else "-"
-        strikes = "- | -"
+        strikes = " | ".join(["- | -"] * len(CLASSES))
         if "strikes" in row:
-            overall, before = strike_rates(row, spacing)
-            strikes = f"{overall:.2f} | {before:.2f}"
+            rates = [strike_rates(row, spacing, name) for name in CLASSES]
+            strikes = " | ".join(f"{overall:.2f} | {before:.2f}" for overall, before in rates)
         lines.append(
             f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} | {strikes} |"
         )
@@ -440,9 +450,9 @@ def figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
 
 
 def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -> Path:
-    """Per variant with strikes: the map of the share of covered particle-steps without
-    stress around the rod (its outline drawn), and below it the strikes per step against
-    penetration with the load and the drops."""
+    """Per variant with strikes: for each class of ``CLASSES`` the map of the share of its
+    particle-steps without stress around the rod (the rod's outline drawn), and below them
+    the strikes per step against penetration with the load and the drops."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -452,35 +462,41 @@ def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -
 
     shown = [v for v in VARIANTS if "strikes" in rows.get(run_key(v, spacing), {})]
     fig, axes = plt.subplots(
-        2,
+        len(CLASSES) + 1,
         len(shown),
-        figsize=(3.0 * len(shown), 5.4),
+        figsize=(3.0 * len(shown), 2.7 * len(CLASSES) + 2.2),
         squeeze=False,
-        gridspec_kw={"height_ratios": [3, 2]},
+        gridspec_kw={"height_ratios": [3] * len(CLASSES) + [2]},
     )
     radius = 0.5 * cylinder_tests.DIAMETER
     for column, variant in enumerate(shown):
         row = rows[run_key(variant, spacing)]
         strikes = row["strikes"]
-        top, bottom = axes[0, column], axes[1, column]
-        occupied = np.array(strikes["occupied"], dtype=float)
-        share = np.where(
-            occupied > 0, np.array(strikes["struck"]) / np.maximum(occupied, 1), np.nan
-        )
-        image = top.pcolormesh(
-            np.array(strikes["r_edges"]) * 1e3,
-            np.array(strikes["z_edges"]) * 1e3,
-            share.T,
-            vmin=0.0,
-            vmax=0.2,
-            cmap="magma_r",
-        )
-        top.plot([radius * 1e3] * 2 + [0.0], [top.get_ylim()[1], 0.0, 0.0], "c-", lw=1.0)
-        top.set_title(variant.name, fontsize=7)
-        top.set_xlabel("distance from the axis [mm]", fontsize=7)
+        for line, name in enumerate(CLASSES):
+            axis = axes[line, column]
+            occupied = np.array(strikes["occupied"][name], dtype=float)
+            share = np.where(
+                occupied > 0, np.array(strikes["struck"][name]) / np.maximum(occupied, 1), np.nan
+            )
+            image = axis.pcolormesh(
+                np.array(strikes["r_edges"]) * 1e3,
+                np.array(strikes["z_edges"]) * 1e3,
+                share.T,
+                vmin=0.0,
+                vmax=0.2,
+                cmap="magma_r",
+            )
+            axis.plot([radius * 1e3] * 2 + [0.0], [axis.get_ylim()[1], 0.0, 0.0], "c-", lw=1.0)
+            axis.set_title(f"{variant.name}: {name}", fontsize=7)
+            axis.set_xlabel("distance from the axis [mm]", fontsize=7)
+            if column == len(shown) - 1:
+                fig.colorbar(image, ax=axis).ax.tick_params(labelsize=6)
+        bottom = axes[-1, column]
         s = np.array(strikes["s"]) * 1e3
-        bottom.plot(s, strikes["per_step"], "r-", lw=0.6)
+        for name, colour in zip(CLASSES, ("r", "b"), strict=True):
+            bottom.plot(s, strikes["per_step"][name], f"{colour}-", lw=0.6, label=name)
         bottom.set_xlabel("penetration [mm]", fontsize=7)
+        bottom.legend(fontsize=6, loc="upper left")
         load = bottom.twinx()
         load.plot(np.array(row["s_m"]) * 1e3, row["load_n"], "k-", lw=0.5)
         load.tick_params(labelsize=6)
@@ -488,11 +504,11 @@ def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -
             bottom.axvline(drop["s"] * 1e3, color="0.6", lw=0.4, ls=":")
         if column == len(shown) - 1:
             load.set_ylabel("load [N]", fontsize=7)
-            fig.colorbar(image, ax=top).ax.tick_params(labelsize=6)
-        for axis in (top, bottom):
+        for axis in axes[:, column]:
             axis.tick_params(labelsize=6)
-    axes[0, 0].set_ylabel("height above the base [mm]", fontsize=7)
-    axes[1, 0].set_ylabel("covered particles without stress", fontsize=7)
+    for line in range(len(CLASSES)):
+        axes[line, 0].set_ylabel("height above the base [mm]", fontsize=7)
+    axes[-1, 0].set_ylabel("particles without stress", fontsize=7)
     return save(fig, path)
 
 
