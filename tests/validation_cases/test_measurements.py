@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from rover_terrain_env.terrain import Soil
 from validation.cases import at_rest, bearing_theory, column_laws
 from validation.deposit import measure_deposit
 from validation.journal import (
@@ -89,8 +90,6 @@ def test_bearing_factors_match_the_textbook_tables() -> None:
 def test_the_at_rest_ratio_of_the_constitutive_law() -> None:
     """Default soil: nu = 0.3 gives 0.3 / 0.7 (inside the cone); the paper-era rate's
     nu_eff = 0.026 would leave the cone, whose limit for mu = 0.6 is 0.386."""
-    from rover_terrain_env.terrain import Soil
-
     model, elastic, cone = at_rest.model_k0(Soil(), "head")
     assert elastic == pytest.approx(0.3 / 0.7)
     assert cone == pytest.approx((math.sqrt(3) - 0.6) / (math.sqrt(3) + 1.2))
@@ -98,6 +97,26 @@ def test_the_at_rest_ratio_of_the_constitutive_law() -> None:
     model, elastic, cone = at_rest.model_k0(Soil(), "paper")
     assert elastic < cone
     assert model == cone
+
+
+def test_the_elastic_k0_is_the_law_in_uniaxial_strain_and_grows_with_a_lateral_squeeze() -> None:
+    soil = Soil()
+    _, elastic, _ = at_rest.model_k0(soil, "head")
+    uniaxial = at_rest.elastic_k0(soil, "head", np.array([0.0, 0.0, -1e-3]))
+    assert uniaxial == pytest.approx(elastic, rel=1e-12)
+    squeezed = at_rest.elastic_k0(soil, "head", np.array([-1e-4, -1e-4, -1e-3]))
+    assert squeezed > uniaxial
+    # isotropic compression: every normal stress equal
+    assert at_rest.elastic_k0(soil, "head", np.full(3, -1e-3)) == pytest.approx(1.0)
+
+
+def test_the_middle_strain_is_the_slope_of_the_displacement() -> None:
+    rng = np.random.default_rng(0)
+    start = rng.uniform(0.0, 0.4, size=(500, 3))
+    strain = np.array([-2e-4, 1e-4, -1.5e-3])
+    end = start + start * strain + 1e-3  # a uniform strain about the origin plus a shift
+    middle = start[:, 2] > 0.1
+    assert at_rest.middle_strain(start, end, middle) == pytest.approx(strain, rel=1e-6)
 
 
 def test_the_journal_keeps_finished_runs(tmp_path) -> None:

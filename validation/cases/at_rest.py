@@ -44,12 +44,17 @@ def model_k0(soil: Soil, bulk_rate: str) -> tuple[float, float, float]:
     return max(elastic, cone), elastic, cone
 
 
-def settled_stress(soil: Soil, settings: SPHSettings, spacing: float) -> dict[str, float]:
-    """Settle the bed; mean stresses [Pa] and depth [m] of the middle region."""
+def settled_stress(
+    soil: Soil, settings: SPHSettings, spacing: float, damping: float = DAMPING
+) -> dict[str, float]:
+    """Settle the bed with velocity damping ``damping`` [1/s]; the middle region's mean
+    stresses [Pa], depth [m] and mean strains over the settle (:func:`middle_strain`), and
+    the K0 that the elastic law gives for those strains (:func:`elastic_k0`)."""
     terrain = CRMTerrain(soil=soil, spacing=spacing, settings=settings, arch="auto")
     terrain.add_soil_box((0.0, 0.0, 0.0), (BED, BED, DEPTH))
     terrain.add_container((0.0, 0.0, 0.0), (BED, BED, DEPTH + 2 * spacing))
-    terrain.settle(SETTLE_S, damping=DAMPING)
+    start = terrain.positions()
+    terrain.settle(SETTLE_S, damping=damping)
     x, sigma = terrain.positions(), terrain.stress()
     middle = (
         (np.abs(x[:, 0] - 0.5 * BED) < 0.125 * BED)
@@ -58,17 +63,45 @@ def settled_stress(soil: Soil, settings: SPHSettings, spacing: float) -> dict[st
         & (x[:, 2] < 0.75 * DEPTH)
     )
     surface = float(np.max(x[:, 2])) + 0.5 * spacing
+    strain = middle_strain(start, x, middle)
     return {
         "sigma_xx": float(np.mean(sigma[middle, 0, 0])),
         "sigma_yy": float(np.mean(sigma[middle, 1, 1])),
         "sigma_zz": float(np.mean(sigma[middle, 2, 2])),
         "depth": float(np.mean(surface - x[middle, 2])),
         "particles": int(middle.sum()),
+        "strain_xx": float(strain[0]),
+        "strain_yy": float(strain[1]),
+        "strain_zz": float(strain[2]),
+        "k0_of_strain": elastic_k0(soil, settings.bulk_rate, strain),
         "profile_z": x[:, 2][middle].round(4).tolist(),
         "profile_k": (0.5 * (sigma[middle, 0, 0] + sigma[middle, 1, 1]) / sigma[middle, 2, 2])
         .round(4)
         .tolist(),
     }
+
+
+def middle_strain(start: np.ndarray, end: np.ndarray, middle: np.ndarray) -> np.ndarray:
+    """The normal strains (e_xx, e_yy, e_zz) [-] (compression negative) of the particles in
+    ``middle`` (n,) between the positions ``start`` and ``end`` (n, 3) [m]: per axis, the
+    least-squares slope of the displacement along it against the starting coordinate."""
+    strains = np.empty(3)
+    for axis in range(3):
+        coordinate = start[middle, axis]
+        displacement = end[middle, axis] - coordinate
+        strains[axis] = np.polyfit(coordinate, displacement, 1)[0]
+    return strains
+
+
+def elastic_k0(soil: Soil, bulk_rate: str, strain: np.ndarray) -> float:
+    """(sigma_xx + sigma_yy) / (2 sigma_zz) of the hypoelastic law loaded from zero stress by
+    the normal ``strain`` (e_xx, e_yy, e_zz) [-], with the formula set's effective moduli
+    (``Soil.effective_moduli``): sigma = K_eff tr(e) I + 2 G dev(e), no yield. In uniaxial
+    strain (e_xx = e_yy = 0) it is nu / (1 - nu)."""
+    moduli = soil.effective_moduli(bulk_rate)
+    volume = float(np.sum(strain))
+    normal = moduli.bulk * volume + 2.0 * moduli.shear * (np.asarray(strain) - volume / 3.0)
+    return float(0.5 * (normal[0] + normal[1]) / normal[2])
 
 
 def figure(rows: list[dict[str, float]], path: Path, spacing: float) -> Path:
