@@ -33,8 +33,10 @@ base), of the share of particle-steps without stress.
 Each run is one JSON line of ``<out>/journal.jsonl`` (skipped on a rerun);
 ``<out>/table_d<mm>mm.md`` lists the loads at the compared depths, the mean load over 25-120 mm
 against the test's, the drops (a fall of more than ``DROP_FRACTION`` of the load within a
-tenth of a spacing) and the strikes; ``rod_ablation_d<mm>mm.png`` in ``<out>`` (or
-``--figures``) draws the traces and ``rod_strikes_d<mm>mm.png`` the strike maps.
+tenth of a spacing) and the strikes per step; ``<out>/strikes_d<mm>mm.md`` the share of
+particle-steps without stress in parts of the strike map (``MAP_PARTS``);
+``rod_ablation_d<mm>mm.png`` in ``<out>`` (or ``--figures``) draws the traces and
+``rod_strikes_d<mm>mm.png`` the strike maps.
 
 Usage::
 
@@ -358,6 +360,49 @@ def strike_rates(row: dict[str, Any], spacing: float, name: str) -> tuple[float,
     return overall, float(np.mean(np.concatenate(before))) if before else float("nan")
 
 
+#: parts of the strike map: (class, radial range, height range) in spacings from the rod's
+#: radius and from the base, a map cell belonging to a part by its centre
+MAP_PARTS = {
+    "against the side, exposed": ("exposed", (0.0, 1.5), (0.0, np.inf)),
+    "against the side, covered": ("covered", (0.0, 1.5), (0.0, np.inf)),
+    "under the base (one spacing)": ("covered", (-np.inf, 0.0), (-1.0, 0.0)),
+    "below the base's edge": ("covered", (0.0, 1.5), (-1.5, 0.0)),
+    "all covered": ("covered", (-np.inf, np.inf), (-np.inf, np.inf)),
+    "all exposed": ("exposed", (-np.inf, np.inf), (-np.inf, np.inf)),
+}
+
+
+def part_shares(row: dict[str, Any]) -> dict[str, float]:
+    """Per part of ``MAP_PARTS``, the share of its particle-steps without stress in the
+    strike map of the journal ``row`` (NaN where the part holds no particle)."""
+    strikes, spacing = row["strikes"], row["spacing"]
+    radius = 0.5 * cylinder_tests.DIAMETER
+    r_edges, z_edges = np.array(strikes["r_edges"]), np.array(strikes["z_edges"])
+    r = (0.5 * (r_edges[1:] + r_edges[:-1]) - radius) / spacing
+    z = 0.5 * (z_edges[1:] + z_edges[:-1]) / spacing
+    rr, zz = np.meshgrid(r, z, indexing="ij")
+    shares = {}
+    for part, (name, (r_low, r_high), (z_low, z_high)) in MAP_PARTS.items():
+        cells = (rr > r_low) & (rr <= r_high) & (zz >= z_low) & (zz < z_high)
+        occupied = np.array(strikes["occupied"][name])[cells].sum()
+        struck = np.array(strikes["struck"][name])[cells].sum()
+        shares[part] = float(struck / occupied) if occupied else float("nan")
+    return shares
+
+
+def strike_table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
+    """Markdown table: per variant with strikes, the :func:`part_shares` of its map."""
+    shown = [v for v in VARIANTS if "strikes" in rows.get(run_key(v, spacing), {})]
+    lines = [
+        "| part of the map | " + " | ".join(v.name for v in shown) + " |",
+        "|---|" + "---|" * len(shown),
+    ]
+    shares = [part_shares(rows[run_key(v, spacing)]) for v in shown]
+    for part in MAP_PARTS:
+        lines.append(f"| {part} | " + " | ".join(f"{s[part]:.3f}" for s in shares) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
     """Markdown table: per variant the loads at the compared depths [N], the
     :func:`mean_ratio` of its trace, the number of drops down to the case's final penetration
@@ -545,6 +590,7 @@ def main() -> None:
     figure(done, args.spacing, figures / f"rod_ablation_d{millimetres}mm.png")
     if any("strikes" in done.get(run_key(v, args.spacing), {}) for v in VARIANTS):
         strike_figure(done, args.spacing, figures / f"rod_strikes_d{millimetres}mm.png")
+        (out / f"strikes_d{millimetres}mm.md").write_text(strike_table(done, args.spacing))
 
 
 if __name__ == "__main__":
