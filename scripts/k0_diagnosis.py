@@ -1,7 +1,8 @@
 """Why the settled bed's K0 exceeds its own law: one change at a time, with the bed's strain.
 
-The K0 case (docs/validation.md §3) settles a confined bed of the default soil and finds
-sigma_h / sigma_v well above the elastic nu / (1 - nu) that uniaxial strain gives. This
+Settled with a light damping (20 /s, a twentieth of critical for the bed's fundamental mode),
+the confined bed of the K0 case (docs/validation.md §3) rings down past its weight, and its
+sigma_h / sigma_v lies well above the elastic nu / (1 - nu) that uniaxial strain gives. This
 settles the same bed (``validation.cases.at_rest.settled_stress``, formula set ``"chrono"``)
 with one change per variant and records, besides K0 and the carried weight, the middle
 region's mean normal strains over the settle and the K0 that the elastic law gives for them
@@ -29,36 +30,41 @@ from rover_terrain_env.terrain import Soil, SPHSettings
 from validation.cases import at_rest
 from validation.journal import append_record, latest_records
 
-#: settle dampings [1/s] against the case's 20 /s. The bed's fundamental vertical mode, a
-#: quarter P wave over its depth, has omega = pi c_p / (2 depth), about 220 rad/s for the
-#: default soil: 20 /s damps it to 0.05 of critical (it rings down and overshoots its weight),
-#: 200 /s to about 0.45, 1000 /s to about 2.3 (overdamped, it creeps into its weight)
+#: settle dampings [1/s]. The bed's fundamental vertical mode, a quarter P wave over its
+#: depth, has omega = pi c_p / (2 depth), about 220 rad/s for the default soil: 20 /s damps it
+#: to 0.05 of critical (it rings down and overshoots its weight), 200 /s to about 0.45,
+#: 1000 /s to about 2.3 (overdamped, it creeps into its weight); the case takes twice critical
+RINGING = 20.0
 DAMPINGS = (200.0, 1000.0)
 
 
 @dataclass(frozen=True)
 class Variant:
-    """One change against the case: terrain settings, or the settle's damping [1/s]."""
+    """One change against the case: terrain settings, or the settle's damping [1/s] (None:
+    the case's, ``validation.cases.at_rest.quasi_static_damping``)."""
 
     name: str
     settings: dict[str, Any] = field(default_factory=dict)
-    damping: float = at_rest.DAMPING
+    damping: float | None = RINGING
 
 
 VARIANTS = (
-    Variant("no-slip walls (the case)"),
+    Variant("the case: no-slip walls, twice critical damping", damping=None),
+    Variant("no-slip walls, damping 20 /s"),
     # the side walls hang part of the weight by friction, and may lock lateral stress in
-    Variant("free-slip walls", {"wall_slip": "free_slip"}),
+    Variant("free-slip walls, damping 20 /s", {"wall_slip": "free_slip"}),
     # the bed starts at zero stress and falls into its own weight: does the overshoot of the
     # ring-down leave lateral stress behind?
     *(
         Variant(f"free-slip walls, damping {damping:g} /s", {"wall_slip": "free_slip"}, damping)
         for damping in DAMPINGS
     ),
-    Variant(f"damping {DAMPINGS[-1]:g} /s", {}, DAMPINGS[-1]),
     # the shifting moves particles off their streamlines: does it squeeze the bed sideways?
-    Variant("no shifting", {"shifting": "none"}),
-    Variant("free-slip walls, no shifting", {"wall_slip": "free_slip", "shifting": "none"}),
+    Variant("no-slip walls, damping 20 /s, no shifting", {"shifting": "none"}),
+    Variant(
+        "free-slip walls, damping 20 /s, no shifting",
+        {"wall_slip": "free_slip", "shifting": "none"},
+    ),
 )
 
 
@@ -74,7 +80,6 @@ def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
         "variant": variant.name,
         "spacing": spacing,
         "settings_overrides": variant.settings,
-        "damping": variant.damping,
         **{k: v for k, v in state.items() if not k.startswith("profile")},
         "k0": 0.5 * (state["sigma_xx"] + state["sigma_yy"]) / state["sigma_zz"],
         "k0_law": law,
@@ -93,16 +98,17 @@ def run_key(variant: Variant, spacing: float) -> str:
 def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
     """Markdown table of the variants run at ``spacing`` [m]."""
     lines = [
-        "| variant | sigma_zz / rho g z | K0 | K0 of the strain | law | e_xx, e_yy [1e-4] "
-        "| e_zz [1e-4] |",
-        "|---|---|---|---|---|---|---|",
+        "| variant | damping [1/s] | sigma_zz / rho g z | K0 | K0 of the strain | law "
+        "| e_xx, e_yy [1e-4] | e_zz [1e-4] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for variant in VARIANTS:
         row = rows.get(run_key(variant, spacing))
         if row is None:
             continue
         lines.append(
-            f"| {variant.name} | {row['sigma_zz_over_lithostatic']:.3f} | {row['k0']:.3f} "
+            f"| {variant.name} | {row['damping']:.0f} | {row['sigma_zz_over_lithostatic']:.3f} "
+            f"| {row['k0']:.3f} "
             f"| {row['k0_of_strain']:.3f} | {row['k0_law']:.3f} "
             f"| {1e4 * row['strain_xx']:.2f}, {1e4 * row['strain_yy']:.2f} "
             f"| {1e4 * row['strain_zz']:.2f} |"

@@ -110,6 +110,13 @@ def test_the_elastic_k0_is_the_law_in_uniaxial_strain_and_grows_with_a_lateral_s
     assert at_rest.elastic_k0(soil, "head", np.full(3, -1e-3)) == pytest.approx(1.0)
 
 
+def test_the_case_damps_the_bed_twice_critically() -> None:
+    soil = Soil()
+    omega = math.pi * soil.effective_moduli("head").p_wave_speed / (2.0 * at_rest.DEPTH)
+    assert at_rest.quasi_static_damping(soil, "head") == pytest.approx(4.0 * omega)
+    assert 870.0 < at_rest.quasi_static_damping(soil, "head") < 900.0  # 884 /s (docstring)
+
+
 def test_the_middle_strain_is_the_slope_of_the_displacement() -> None:
     rng = np.random.default_rng(0)
     start = rng.uniform(0.0, 0.4, size=(500, 3))

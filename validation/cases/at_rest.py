@@ -1,7 +1,9 @@
 """Case: the at-rest lateral stress ratio K0 of a settled bed (docs/validation.md §3).
 
 A bed ``BED`` wide and ``DEPTH`` deep, started at zero stress, settles under gravity with
-velocity damping. In the middle of the bed (a quarter of the width around the centre, from a
+velocity damping of ``DAMPING_RATIO`` times critical for its fundamental vertical mode
+(:func:`quasi_static_damping`), so that it creeps into its weight instead of falling into it
+and ringing down. In the middle of the bed (a quarter of the width around the centre, from a
 quarter to three quarters of the depth) K0 = (sigma_xx + sigma_yy) / (2 sigma_zz). The bed is
 laterally confined and loaded by its own weight only, so the hypoelastic law follows uniaxial
 strain: K0 = nu / (1 - nu) with the formula set's effective Poisson ratio while that state is
@@ -27,7 +29,7 @@ from validation.result import CaseResult, Comparison
 BED = 0.4  # side of the square bed [m]
 DEPTH = 0.2  # bed depth [m]
 SETTLE_S = 0.5  # settling time [s]
-DAMPING = 20.0  # velocity damping rate while settling [1/s]
+DAMPING_RATIO = 2.0  # settle damping over the critical damping of the bed's fundamental mode
 GRAVITY = 9.81  # [m/s^2]
 FORMULA_SETS = ("chrono", "paper_code")
 MODEL_BAND = 0.1  # relative band about the constitutive law's K0 (docs/validation.md §3.2)
@@ -44,12 +46,26 @@ def model_k0(soil: Soil, bulk_rate: str) -> tuple[float, float, float]:
     return max(elastic, cone), elastic, cone
 
 
+def quasi_static_damping(soil: Soil, bulk_rate: str) -> float:
+    """The settle damping [1/s] of the case: ``DAMPING_RATIO`` times the critical damping
+    2 omega of the bed's fundamental vertical mode, a quarter P wave over its depth, omega =
+    pi c_p / (2 ``DEPTH``) with the formula set's P-wave speed (``Soil.effective_moduli``).
+    For the default soil with ``"chrono"``: omega = 221 rad/s, damping 884 /s. A lighter
+    damping lets the bed ring down past its weight, which leaves lateral stress behind
+    (docs/validation.md §3.3)."""
+    omega = math.pi * soil.effective_moduli(bulk_rate).p_wave_speed / (2.0 * DEPTH)
+    return DAMPING_RATIO * 2.0 * omega
+
+
 def settled_stress(
-    soil: Soil, settings: SPHSettings, spacing: float, damping: float = DAMPING
+    soil: Soil, settings: SPHSettings, spacing: float, damping: float | None = None
 ) -> dict[str, float]:
-    """Settle the bed with velocity damping ``damping`` [1/s]; the middle region's mean
-    stresses [Pa], depth [m] and mean strains over the settle (:func:`middle_strain`), and
-    the K0 that the elastic law gives for those strains (:func:`elastic_k0`)."""
+    """Settle the bed with velocity damping ``damping`` [1/s] (None: the case's
+    :func:`quasi_static_damping`); the middle region's mean stresses [Pa], depth [m] and mean
+    strains over the settle (:func:`middle_strain`), the K0 that the elastic law gives for
+    those strains (:func:`elastic_k0`), and the damping."""
+    if damping is None:
+        damping = quasi_static_damping(soil, settings.bulk_rate)
     terrain = CRMTerrain(soil=soil, spacing=spacing, settings=settings, arch="auto")
     terrain.add_soil_box((0.0, 0.0, 0.0), (BED, BED, DEPTH))
     terrain.add_container((0.0, 0.0, 0.0), (BED, BED, DEPTH + 2 * spacing))
@@ -74,6 +90,7 @@ def settled_stress(
         "strain_yy": float(strain[1]),
         "strain_zz": float(strain[2]),
         "k0_of_strain": elastic_k0(soil, settings.bulk_rate, strain),
+        "damping": damping,
         "profile_z": x[:, 2][middle].round(4).tolist(),
         "profile_k": (0.5 * (sigma[middle, 0, 0] + sigma[middle, 1, 1]) / sigma[middle, 2, 2])
         .round(4)
