@@ -20,13 +20,19 @@ at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa].
 A particle's stress is exactly zero at the end of a step in which the free-surface test flagged
 it (or the tension cut-off struck it), and is rebuilt from zero by the next step's rate, so a
 sample every hundred steps misses a strike that lasts a step or two. :class:`StrikeCounter`
-therefore looks at every step: within ``WINDOW_RADIUS`` spacings of the rod's axis and down to
-``WINDOW_DEPTH`` spacings below its base, it counts the *covered* particles with zero stress.
+therefore looks at every step: within ``WINDOW_RADIUS`` spacings beyond the rod's radius and
+down to ``WINDOW_DEPTH`` spacings below its base, it counts the *covered* particles with zero
+stress.
 A particle is covered when it lies under the rod's base (within its radius) or at least one
 spacing below the surface of its d0 x d0 column and of the eight columns around it (each
 column's highest particle; columns reaching under the base do not count), so that particles on the
 bed's top layer and on the slopes of the heave around the rod, which the test may flag by
-design, are counted apart as *exposed*. For each class it keeps the count per step and a map,
+design, are counted apart as *exposed*. A settled bed's second layer lies just under a spacing
+below its top, so on flat ground the top two layers are exposed. Before contact the particles
+under the rod's footprint count as covered although they are the bed's top layer; the maps
+start at contact. The map's cells are half a spacing wide from the axis, so the cell holding
+the rod's radius is counted beside the rod, whose marker outline is stepped anyway. For each
+class it keeps the count per step and a map,
 in the rod's frame (distance from the axis, height above the plane where the soil meets the
 base), of the share of particle-steps without stress.
 
@@ -65,6 +71,7 @@ from validation.journal import append_record, latest_records, thinned
 SAMPLE_TRAVEL = 0.05  # travel between samples [spacings]
 DROP_FRACTION = 0.25  # a drop: the load falls by this fraction of its recent peak [-]
 DROP_WINDOW = 0.1  # ... within this much travel [spacings]
+ROD_RADIUS = 0.5 * cylinder_tests.DIAMETER  # [m]
 RATIO_RANGE = (0.025, 0.12)  # penetrations of the whole-press mean ratio [m]
 FIGURE_COLUMNS = 4  # variants per line of the figure
 WINDOW_RADIUS = 6.0  # strike window: distance beyond the rod's radius [spacings]
@@ -114,7 +121,7 @@ def regions(
     """Boolean masks (n,) of the base layer, the edge ring and the buried region (module
     docstring) of the rod whose axis passes through ``axis_xy`` [m] and whose base meets the
     soil at ``contact_z`` [m]; ``positions`` (n, 3) [m], world frame."""
-    radius = 0.5 * cylinder_tests.DIAMETER
+    radius = ROD_RADIUS
     r = np.hypot(positions[:, 0] - axis_xy[0], positions[:, 1] - axis_xy[1])
     z = positions[:, 2] - contact_z
     return {
@@ -129,6 +136,12 @@ def regions(
     }
 
 
+def without_stress(stress: np.ndarray) -> np.ndarray:
+    """Boolean mask (n,) of the particles whose stress (n, 3, 3) [Pa] is exactly zero:
+    flagged as free surface, or at the tension cut-off, in the last step."""
+    return np.all(stress.reshape(len(stress), 9) == 0.0, axis=1)
+
+
 def region_state(stress: np.ndarray, mask: np.ndarray) -> dict[str, float]:
     """Count, fraction with zero stress, and mean pressure [Pa] of the particles in ``mask``;
     ``stress`` (n, 3, 3) [Pa], tension positive."""
@@ -136,7 +149,7 @@ def region_state(stress: np.ndarray, mask: np.ndarray) -> dict[str, float]:
     if count == 0:
         return {"count": 0, "unstressed": float("nan"), "pressure": float("nan")}
     selected = stress[mask]
-    unstressed = np.all(selected.reshape(count, 9) == 0.0, axis=1)
+    unstressed = without_stress(selected)
     pressure = -np.trace(selected, axis1=1, axis2=2) / 3.0
     return {
         "count": count,
@@ -180,8 +193,8 @@ def local_surface(
     [m], a column's surface being its highest particle. Columns that reach under the rod
     (their centre within ``radius`` + d0 / 2 of its axis ``axis_xy`` [m]) and columns
     without particles (the settled lattice leaves some cells empty) do not count.
-    ``positions`` (n, 3) [m], world frame; the bed's outermost columns borrow the surface of
-    their inner neighbours (the walls close them)."""
+    ``positions`` (n, 3) [m], world frame; beyond the bed's outermost columns (the walls
+    close them) the edge columns stand in for their missing neighbours."""
     cells = np.floor((positions[:, :2] - axis_xy) / spacing).astype(np.int64)
     first = cells.min(axis=0)
     cells -= first
@@ -214,7 +227,7 @@ class StrikeCounter:
 
     def __init__(self, spacing: float) -> None:
         self.spacing = spacing
-        radius = 0.5 * cylinder_tests.DIAMETER
+        radius = ROD_RADIUS
         step = MAP_BIN * spacing
         self.r_edges = np.arange(0.0, radius + WINDOW_RADIUS * spacing + 0.5 * step, step)
         self.z_edges = np.arange(-WINDOW_DEPTH * spacing, 6.0 * spacing + 0.5 * step, step)
@@ -233,13 +246,13 @@ class StrikeCounter:
         positions = terrain.positions()
         if not self.counts["covered"]:
             self.surface = float(positions[:, 2].max()) + 0.5 * d0
-        radius = 0.5 * cylinder_tests.DIAMETER
+        radius = ROD_RADIUS
         r = np.hypot(positions[:, 0] - x, positions[:, 1] - y)
         height = positions[:, 2] - contact_z
         depth = local_surface(positions, (x, y), radius, d0) - positions[:, 2]
         near = (r <= radius + WINDOW_RADIUS * d0) & (height >= -WINDOW_DEPTH * d0)
         covered = (r <= radius) | (depth >= d0)
-        unstressed = np.all(terrain.stress().reshape(-1, 9) == 0.0, axis=1)
+        unstressed = without_stress(terrain.stress())
         bins = (self.r_edges, self.z_edges)
         for name, members in (("covered", near & covered), ("exposed", near & ~covered)):
             struck = members & unstressed
@@ -345,19 +358,20 @@ def mean_ratio(s: np.ndarray, load: np.ndarray) -> float:
 
 def strike_rates(row: dict[str, Any], spacing: float, name: str) -> tuple[float, float]:
     """From a journal ``row`` with strikes: the mean number of particles of class ``name``
-    without stress per step over ``RATIO_RANGE``, and its mean over the ``DROP_WINDOW``
-    spacings before each drop (NaN without drops)."""
+    without stress per step over ``RATIO_RANGE``, and its mean over the drops' windows, the
+    ``DROP_WINDOW`` spacings up to each drop's first point, which hold its peak and its fall
+    (NaN without drops)."""
     s = np.array(row["strikes"]["s"])
     per_step = np.array(row["strikes"]["per_step"][name])
     low, high = RATIO_RANGE
     overall = float(per_step[(s >= low) & (s <= high)].mean())
-    before = [
+    windows = [
         per_step[(s >= d["s"] - DROP_WINDOW * spacing) & (s <= d["s"])]
         for d in row["drops"]
         if d["s"] <= case.TRAVEL
     ]
-    before = [b for b in before if len(b)]
-    return overall, float(np.mean(np.concatenate(before))) if before else float("nan")
+    windows = [w for w in windows if len(w)]
+    return overall, float(np.mean(np.concatenate(windows))) if windows else float("nan")
 
 
 #: parts of the strike map: (class, radial range, height range) in spacings from the rod's
@@ -372,16 +386,21 @@ MAP_PARTS = {
 }
 
 
+def with_strikes(rows: dict[str, dict[str, Any]], spacing: float) -> list[Variant]:
+    """The variants whose journal record at ``spacing`` [m] in ``rows`` holds strikes."""
+    return [v for v in VARIANTS if "strikes" in rows.get(run_key(v, spacing), {})]
+
+
 def part_shares(row: dict[str, Any]) -> dict[str, float]:
     """Per part of ``MAP_PARTS``, the share of its particle-steps without stress in the
     strike map of the journal ``row`` (NaN where the part holds no particle)."""
     strikes, spacing = row["strikes"], row["spacing"]
-    radius = 0.5 * cylinder_tests.DIAMETER
+    radius = ROD_RADIUS
     r_edges, z_edges = np.array(strikes["r_edges"]), np.array(strikes["z_edges"])
     r = (0.5 * (r_edges[1:] + r_edges[:-1]) - radius) / spacing
     z = 0.5 * (z_edges[1:] + z_edges[:-1]) / spacing
     rr, zz = np.meshgrid(r, z, indexing="ij")
-    shares = {}
+    shares: dict[str, float] = {}
     for part, (name, (r_low, r_high), (z_low, z_high)) in MAP_PARTS.items():
         cells = (rr > r_low) & (rr <= r_high) & (zz >= z_low) & (zz < z_high)
         occupied = np.array(strikes["occupied"][name])[cells].sum()
@@ -392,14 +411,15 @@ def part_shares(row: dict[str, Any]) -> dict[str, float]:
 
 def strike_table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
     """Markdown table: per variant with strikes, the :func:`part_shares` of its map."""
-    shown = [v for v in VARIANTS if "strikes" in rows.get(run_key(v, spacing), {})]
+    shown = with_strikes(rows, spacing)
     lines = [
         "| part of the map | " + " | ".join(v.name for v in shown) + " |",
         "|---|" + "---|" * len(shown),
     ]
     shares = [part_shares(rows[run_key(v, spacing)]) for v in shown]
     for part in MAP_PARTS:
-        lines.append(f"| {part} | " + " | ".join(f"{s[part]:.3f}" for s in shares) + " |")
+        cells = ("-" if np.isnan(s[part]) else f"{s[part]:.3f}" for s in shares)
+        lines.append(f"| {part} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -414,7 +434,7 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         "| variant | "
         + " | ".join(f"{1000 * d:g} mm" for d in depths)
         + f" | mean / test, {low}-{high} mm | drops to {1000 * case.TRAVEL:g} mm | fall"
-        + "".join(f" | {name} strikes per step | before drops" for name in CLASSES)
+        + "".join(f" | {name} strikes per step | {name}, in drop windows" for name in CLASSES)
         + " |"
     )
     lines = [head, "|---|" + "---|" * (len(depths) + 3 + 2 * len(CLASSES))]
@@ -432,7 +452,7 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         strikes = " | ".join(["- | -"] * len(CLASSES))
         if "strikes" in row:
             rates = [strike_rates(row, spacing, name) for name in CLASSES]
-            strikes = " | ".join(f"{overall:.2f} | {before:.2f}" for overall, before in rates)
+            strikes = " | ".join(f"{overall:.2f} | {drops:.2f}" for overall, drops in rates)
         lines.append(
             f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} | {strikes} |"
         )
@@ -505,7 +525,7 @@ def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -
 
     from validation.figures import save
 
-    shown = [v for v in VARIANTS if "strikes" in rows.get(run_key(v, spacing), {})]
+    shown = with_strikes(rows, spacing)
     fig, axes = plt.subplots(
         len(CLASSES) + 1,
         len(shown),
@@ -513,7 +533,7 @@ def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -
         squeeze=False,
         gridspec_kw={"height_ratios": [3] * len(CLASSES) + [2]},
     )
-    radius = 0.5 * cylinder_tests.DIAMETER
+    radius = ROD_RADIUS
     for column, variant in enumerate(shown):
         row = rows[run_key(variant, spacing)]
         strikes = row["strikes"]
@@ -535,7 +555,7 @@ def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -
             axis.set_title(f"{variant.name}: {name}", fontsize=7)
             axis.set_xlabel("distance from the axis [mm]", fontsize=7)
             if column == len(shown) - 1:
-                fig.colorbar(image, ax=axis).ax.tick_params(labelsize=6)
+                fig.colorbar(image, ax=axis, extend="max").ax.tick_params(labelsize=6)
         bottom = axes[-1, column]
         s = np.array(strikes["s"]) * 1e3
         for name, colour in zip(CLASSES, ("r", "b"), strict=True):
@@ -588,7 +608,7 @@ def main() -> None:
     figures = Path(args.figures) if args.figures else out
     millimetres = f"{1000 * args.spacing:g}"
     figure(done, args.spacing, figures / f"rod_ablation_d{millimetres}mm.png")
-    if any("strikes" in done.get(run_key(v, args.spacing), {}) for v in VARIANTS):
+    if with_strikes(done, args.spacing):
         strike_figure(done, args.spacing, figures / f"rod_strikes_d{millimetres}mm.png")
         (out / f"strikes_d{millimetres}mm.md").write_text(strike_table(done, args.spacing))
 

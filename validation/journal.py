@@ -42,7 +42,8 @@ def append_record(path: Path, record: dict[str, Any]) -> None:
 
 
 def thinned(values: np.ndarray, decimals: int, points: int = 200) -> list[float]:
-    """A 1-D trace cut to about ``points`` evenly strided entries and rounded to
+    """A 1-D trace cut to every k-th entry, k = max(1, len // ``points``) (so between
+    ``points`` and 2 ``points`` - 1 entries when it is longer than ``points``), and rounded to
     ``decimals``, for a journal record; traces of equal length keep matching entries."""
     every = max(1, len(values) // points)
     return values[::every].round(decimals).tolist()

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from rover_terrain_env.terrain import Soil
+from rover_terrain_env.terrain import Soil, SPHSettings
 from validation.cases import at_rest, bearing_theory, column_laws
 from validation.deposit import measure_deposit
 from validation.journal import (
@@ -111,10 +111,15 @@ def test_the_elastic_k0_is_the_law_in_uniaxial_strain_and_grows_with_a_lateral_s
 
 
 def test_the_case_damps_the_bed_twice_critically() -> None:
+    """The P-wave speed from E, nu and rho of the default soil, with the default formulas'
+    full bulk rate: c_p^2 = E (1 - nu) / ((1 + nu)(1 - 2 nu) rho); fundamental mode of a
+    layer fixed below and free above, omega = pi c_p / (2 depth); critical damping 2 omega."""
     soil = Soil()
-    omega = math.pi * soil.effective_moduli("head").p_wave_speed / (2.0 * at_rest.DEPTH)
-    assert at_rest.quasi_static_damping(soil, "head") == pytest.approx(4.0 * omega)
-    assert 870.0 < at_rest.quasi_static_damping(soil, "head") < 900.0  # 884 /s (docstring)
+    c_p = math.sqrt(soil.E * (1 - soil.nu) / ((1 + soil.nu) * (1 - 2 * soil.nu) * soil.rho))
+    omega = math.pi * c_p / (2.0 * at_rest.DEPTH)
+    damping = at_rest.quasi_static_damping(soil, SPHSettings().bulk_rate)
+    assert damping / (2.0 * omega) == pytest.approx(2.0, rel=1e-9)
+    assert damping == pytest.approx(884.0, rel=1e-3)  # the figure in docs/validation.md §3.2
 
 
 def test_the_middle_strain_is_the_slope_of_the_displacement() -> None:
@@ -146,3 +151,4 @@ def test_a_thinned_trace_keeps_evenly_strided_entries_of_equal_length_traces() -
     assert len(kept_s) == len(kept_load) == 201  # stride 1001 // 200 = 5
     assert np.allclose(kept_load, 3.0 * np.array(kept_s))
     assert thinned(s[:150], 3) == s[:150].round(3).tolist()  # short traces stay whole
+    assert len(thinned(s, 5, points=400)) == 501  # stride 1001 // 400 = 2
