@@ -51,6 +51,8 @@ class Variant:
 VARIANTS = (
     Variant("the case: no-slip walls, twice critical damping", damping=None),
     Variant("no-slip walls, damping 20 /s"),
+    # the rover's beds fall into their weight undamped during its hold
+    Variant("no-slip walls, no damping", damping=0.0),
     # the side walls hang part of the weight by friction, and may lock lateral stress in
     Variant("free-slip walls, damping 20 /s", {"wall_slip": "free_slip"}),
     # the bed starts at zero stress and falls into its own weight: does the overshoot of the
