@@ -22,19 +22,17 @@ it (or the tension cut-off struck it), and is rebuilt from zero by the next step
 sample every hundred steps misses a strike that lasts a step or two. :class:`StrikeCounter`
 therefore looks at every step: within ``WINDOW_RADIUS`` spacings beyond the rod's radius and
 down to ``WINDOW_DEPTH`` spacings below its base, it counts the *covered* particles with zero
-stress.
-A particle is covered when it lies under the rod's base (within its radius) or at least one
-spacing below the surface of its d0 x d0 column and of the eight columns around it (each
-column's highest particle; columns reaching under the base do not count), so that particles on the
-bed's top layer and on the slopes of the heave around the rod, which the test may flag by
+stress. A particle is covered when it lies under the rod's base (within its radius) or at least
+one spacing below the surface of its d0 x d0 column and of the eight columns around it (each
+column's highest particle; columns reaching under the base do not count), so that particles on
+the bed's top layer and on the slopes of the heave around the rod, which the test may flag by
 design, are counted apart as *exposed*. A settled bed's second layer lies just under a spacing
 below its top, so on flat ground the top two layers are exposed. Before contact the particles
-under the rod's footprint count as covered although they are the bed's top layer; the maps
-start at contact. The map's cells are half a spacing wide from the axis, so the cell holding
-the rod's radius is counted beside the rod, whose marker outline is stepped anyway. For each
-class it keeps the count per step and a map,
-in the rod's frame (distance from the axis, height above the plane where the soil meets the
-base), of the share of particle-steps without stress.
+under the rod's footprint count as covered although they are the bed's top layer; the maps start
+at contact. The map's cells are half a spacing wide from the axis, so the cell holding the rod's
+radius is counted beside the rod, whose marker outline is stepped anyway. For each class it
+keeps the count per step and a map, in the rod's frame (distance from the axis, height above the
+plane where the soil meets the base), of the share of particle-steps without stress.
 
 Each run is one JSON line of ``<out>/journal.jsonl`` (skipped on a rerun);
 ``<out>/table_d<mm>mm.md`` lists the loads at the compared depths, the mean load over 25-120 mm
@@ -64,6 +62,7 @@ from typing import Any
 import numpy as np
 
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
+from rover_terrain_env.terrain.particles.output import heightmap
 from validation.cases import cylinder_penetration as case
 from validation.cases import cylinder_tests
 from validation.journal import append_record, latest_records, thinned
@@ -121,16 +120,15 @@ def regions(
     """Boolean masks (n,) of the base layer, the edge ring and the buried region (module
     docstring) of the rod whose axis passes through ``axis_xy`` [m] and whose base meets the
     soil at ``contact_z`` [m]; ``positions`` (n, 3) [m], world frame."""
-    radius = ROD_RADIUS
     r = np.hypot(positions[:, 0] - axis_xy[0], positions[:, 1] - axis_xy[1])
     z = positions[:, 2] - contact_z
     return {
-        "base": (r <= radius) & (z < 0.0) & (z >= -spacing),
-        "edge": (r > radius)
-        & (r <= radius + 1.5 * spacing)
+        "base": (r <= ROD_RADIUS) & (z < 0.0) & (z >= -spacing),
+        "edge": (r > ROD_RADIUS)
+        & (r <= ROD_RADIUS + 1.5 * spacing)
         & (z >= -1.5 * spacing)
         & (z <= 0.5 * spacing),
-        "buried": (r <= radius + 3.0 * spacing)
+        "buried": (r <= ROD_RADIUS + 3.0 * spacing)
         & (z >= -4.0 * spacing)
         & (positions[:, 2] <= case.DEPTH - 2.5 * spacing),
     }
@@ -190,25 +188,26 @@ def local_surface(
     positions: np.ndarray, axis_xy: tuple[float, float], radius: float, spacing: float
 ) -> np.ndarray:
     """Per particle, the lowest surface among its d0 x d0 column and the eight around it
-    [m], a column's surface being its highest particle. Columns that reach under the rod
-    (their centre within ``radius`` + d0 / 2 of its axis ``axis_xy`` [m]) and columns
-    without particles (the settled lattice leaves some cells empty) do not count.
-    ``positions`` (n, 3) [m], world frame; beyond the bed's outermost columns (the walls
-    close them) the edge columns stand in for their missing neighbours."""
-    cells = np.floor((positions[:, :2] - axis_xy) / spacing).astype(np.int64)
-    first = cells.min(axis=0)
-    cells -= first
-    top = np.full(cells.max(axis=0) + 1, -np.inf)
-    np.maximum.at(top, (cells[:, 0], cells[:, 1]), positions[:, 2])
-    centres = [(first[k] + np.arange(top.shape[k]) + 0.5) * spacing for k in range(2)]
+    [m], a column's surface being its highest particle (the package's ``heightmap`` on a grid
+    with a cell corner on the rod's axis ``axis_xy`` [m]). Columns that reach under the rod
+    (their centre within ``radius`` + d0 / 2 of the axis) and columns without particles (the
+    settled lattice leaves some cells empty) do not count. ``positions`` (n, 3) [m], world
+    frame; beyond the bed's outermost columns (the walls close them) the edge columns stand
+    in for their missing neighbours."""
+    shifted = positions - np.array([axis_xy[0], axis_xy[1], 0.0])
+    heights, x_edges, y_edges = heightmap(shifted, spacing)
+    top = heights - 0.5 * spacing
+    centres = [0.5 * (edges[1:] + edges[:-1]) for edges in (x_edges, y_edges)]
     under_rod = np.hypot(*np.meshgrid(*centres, indexing="ij")) <= radius + 0.5 * spacing
-    top[under_rod | np.isneginf(top)] = np.inf
-    padded = np.pad(top, 1, mode="edge")
+    top[under_rod | np.isnan(top)] = np.inf
     rows, columns = top.shape
+    padded = np.pad(top, 1, mode="edge")
     lowest = np.min(
         [padded[i : i + rows, j : j + columns] for i in range(3) for j in range(3)], axis=0
     )
-    return lowest[cells[:, 0], cells[:, 1]]
+    ix = np.clip(np.searchsorted(x_edges, shifted[:, 0], side="right") - 1, 0, rows - 1)
+    iy = np.clip(np.searchsorted(y_edges, shifted[:, 1], side="right") - 1, 0, columns - 1)
+    return lowest[ix, iy]
 
 
 class StrikeCounter:
@@ -227,9 +226,8 @@ class StrikeCounter:
 
     def __init__(self, spacing: float) -> None:
         self.spacing = spacing
-        radius = ROD_RADIUS
         step = MAP_BIN * spacing
-        self.r_edges = np.arange(0.0, radius + WINDOW_RADIUS * spacing + 0.5 * step, step)
+        self.r_edges = np.arange(0.0, ROD_RADIUS + WINDOW_RADIUS * spacing + 0.5 * step, step)
         self.z_edges = np.arange(-WINDOW_DEPTH * spacing, 6.0 * spacing + 0.5 * step, step)
         shape = (len(self.r_edges) - 1, len(self.z_edges) - 1)
         self.occupied = {name: np.zeros(shape) for name in CLASSES}
@@ -246,12 +244,11 @@ class StrikeCounter:
         positions = terrain.positions()
         if not self.counts["covered"]:
             self.surface = float(positions[:, 2].max()) + 0.5 * d0
-        radius = ROD_RADIUS
         r = np.hypot(positions[:, 0] - x, positions[:, 1] - y)
         height = positions[:, 2] - contact_z
-        depth = local_surface(positions, (x, y), radius, d0) - positions[:, 2]
-        near = (r <= radius + WINDOW_RADIUS * d0) & (height >= -WINDOW_DEPTH * d0)
-        covered = (r <= radius) | (depth >= d0)
+        depth = local_surface(positions, (x, y), ROD_RADIUS, d0) - positions[:, 2]
+        near = (r <= ROD_RADIUS + WINDOW_RADIUS * d0) & (height >= -WINDOW_DEPTH * d0)
+        covered = (r <= ROD_RADIUS) | (depth >= d0)
         unstressed = without_stress(terrain.stress())
         bins = (self.r_edges, self.z_edges)
         for name, members in (("covered", near & covered), ("exposed", near & ~covered)):
@@ -356,12 +353,12 @@ def mean_ratio(s: np.ndarray, load: np.ndarray) -> float:
     return float(np.mean(load[inside]) / np.mean(test))
 
 
-def strike_rates(row: dict[str, Any], spacing: float, name: str) -> tuple[float, float]:
+def strike_rates(row: dict[str, Any], name: str) -> tuple[float, float]:
     """From a journal ``row`` with strikes: the mean number of particles of class ``name``
     without stress per step over ``RATIO_RANGE``, and its mean over the drops' windows, the
     ``DROP_WINDOW`` spacings up to each drop's first point, which hold its peak and its fall
     (NaN without drops)."""
-    s = np.array(row["strikes"]["s"])
+    s, spacing = np.array(row["strikes"]["s"]), row["spacing"]
     per_step = np.array(row["strikes"]["per_step"][name])
     low, high = RATIO_RANGE
     overall = float(per_step[(s >= low) & (s <= high)].mean())
@@ -395,9 +392,8 @@ def part_shares(row: dict[str, Any]) -> dict[str, float]:
     """Per part of ``MAP_PARTS``, the share of its particle-steps without stress in the
     strike map of the journal ``row`` (NaN where the part holds no particle)."""
     strikes, spacing = row["strikes"], row["spacing"]
-    radius = ROD_RADIUS
     r_edges, z_edges = np.array(strikes["r_edges"]), np.array(strikes["z_edges"])
-    r = (0.5 * (r_edges[1:] + r_edges[:-1]) - radius) / spacing
+    r = (0.5 * (r_edges[1:] + r_edges[:-1]) - ROD_RADIUS) / spacing
     z = 0.5 * (z_edges[1:] + z_edges[:-1]) / spacing
     rr, zz = np.meshgrid(r, z, indexing="ij")
     shares: dict[str, float] = {}
@@ -451,7 +447,7 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         fall = f"{np.mean(falls):.2f}" if falls else "-"
         strikes = " | ".join(["- | -"] * len(CLASSES))
         if "strikes" in row:
-            rates = [strike_rates(row, spacing, name) for name in CLASSES]
+            rates = [strike_rates(row, name) for name in CLASSES]
             strikes = " | ".join(f"{overall:.2f} | {drops:.2f}" for overall, drops in rates)
         lines.append(
             f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} | {strikes} |"
@@ -533,7 +529,6 @@ def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -
         squeeze=False,
         gridspec_kw={"height_ratios": [3] * len(CLASSES) + [2]},
     )
-    radius = ROD_RADIUS
     for column, variant in enumerate(shown):
         row = rows[run_key(variant, spacing)]
         strikes = row["strikes"]
@@ -551,7 +546,7 @@ def strike_figure(rows: dict[str, dict[str, Any]], spacing: float, path: Path) -
                 vmax=0.2,
                 cmap="magma_r",
             )
-            axis.plot([radius * 1e3] * 2 + [0.0], [axis.get_ylim()[1], 0.0, 0.0], "c-", lw=1.0)
+            axis.plot([ROD_RADIUS * 1e3] * 2 + [0.0], [axis.get_ylim()[1], 0.0, 0.0], "c-", lw=1.0)
             axis.set_title(f"{variant.name}: {name}", fontsize=7)
             axis.set_xlabel("distance from the axis [mm]", fontsize=7)
             if column == len(shown) - 1:
