@@ -39,7 +39,7 @@ LAYERS: dict[str, list[tuple[str, ...]]] = {
         ("commands", ""),
     ],
     "validation": [
-        ("result", "journal", "deposit", "figures", "variants"),
+        ("result", "journal", "checkpoint", "deposit", "figures", "variants"),
         ("cases",),
         ("registry", "sweep", "report"),
         ("commands", ""),

@@ -1,7 +1,8 @@
 """The validation cases by name, and the checks of a request (docs/validation.md §1).
 
 A case is a function ``run(spacing, out_dir, progress) -> CaseResult``; its modules import
-Taichi only when it runs.
+Taichi only when it runs. A resumable case's function also takes ``checkpoint``, a
+:class:`~validation.checkpoint.PressCheckpoint` that lets a killed run resume.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ class Case:
         function: name of its run function.
         summary: one line on what it compares.
         default_spacing: spacing used when none is asked [m].
+        resumable: whether its run function takes a ``checkpoint``.
     """
 
     name: str
@@ -34,6 +36,7 @@ class Case:
     function: str
     summary: str
     default_spacing: float = 0.02
+    resumable: bool = False
 
     def runner(self) -> Callable[..., CaseResult]:
         """The case's run function ``(spacing, out_dir, progress, **options)`` (imports its
@@ -67,12 +70,14 @@ CASES: dict[str, Case] = {
             "validation.cases.bearing_capacity",
             "run",
             "pressure under a square plate vs Meyerhof, Hansen and Vesic q_u",
+            resumable=True,
         ),
         Case(
             "cylinder-penetration",
             "validation.cases.cylinder_penetration",
             "run",
             "load of a 4-inch cylinder pushed into loose crushed scoria vs Bendix 1968 test 95",
+            resumable=True,
         ),
         Case(
             "wheel-drawbar",

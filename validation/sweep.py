@@ -4,7 +4,10 @@
 plans that is not yet in the journal, one after the other, appending each result as it
 finishes; a killed sweep loses nothing and a rerun continues. A column plan lists
 (geometry, aspect, spacing, variant) collapses; a case plan lists (case, spacing) runs of
-registered cases, whose figures go to ``--figures``.
+registered cases, whose figures go to ``--figures``. A resumable case also saves its press
+in a checkpoint beside the journal (``<journal>.checkpoints/``), so that a rerun resumes
+the case where it was killed (:mod:`validation.checkpoint`); the file is deleted once the
+case is journaled.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from validation.cases.column_setup import Collapse, collapse
+from validation.checkpoint import PressCheckpoint
 from validation.journal import append_record, finished_keys
 from validation.registry import CASES
 from validation.variants import VARIANTS
@@ -105,15 +109,27 @@ def run_plan(plan: str, journal: Path) -> None:
         print(record["key"], f"runout {record['runout']:.3f} height {record['height']:.3f}")
 
 
+def checkpoint_path(journal: Path, key: str) -> Path:
+    """Where the case of journal key ``key`` saves its progress: a folder beside the
+    journal, one file per key."""
+    return journal.with_name(journal.name + ".checkpoints") / (key.replace("/", "_") + ".npz")
+
+
 def run_case_plan(plan: str, journal: Path, figures: Path) -> None:
-    """Run every not yet journaled case of ``plan``; the record is the case's result."""
+    """Run every not yet journaled case of ``plan``; the record is the case's result, with
+    ``resumed_at_s`` (the simulated time it resumed from) when a rerun resumed it."""
     done = finished_keys(journal)
     for name, spacing, options in CASE_PLANS[plan]:
         key = "/".join(["case", name, f"d0={spacing:g}", *options.values()])
         if key in done:
             continue
-        result = CASES[name].runner()(spacing, figures, False, **options)
-        append_record(journal, {"key": key, **result.to_dict()})
+        case = CASES[name]
+        checkpoint = PressCheckpoint(checkpoint_path(journal, key), key)
+        saving = {"checkpoint": checkpoint} if case.resumable else {}
+        result = case.runner()(spacing, figures, False, **options, **saving)
+        resumed = {} if checkpoint.resumed_at is None else {"resumed_at_s": checkpoint.resumed_at}
+        append_record(journal, {"key": key, **result.to_dict(), **resumed})
+        checkpoint.clear()
         print(key, "pass" if result.passed else "FAIL")
 
 

@@ -23,6 +23,7 @@ import numpy as np
 from rover_terrain_env.terrain import Soil
 from validation.cases import bearing_theory
 from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
+from validation.checkpoint import PressCheckpoint
 from validation.figures import save
 from validation.journal import thinned
 from validation.result import CaseResult, Comparison
@@ -46,12 +47,22 @@ def plate_markers(width: float, spacing: float) -> np.ndarray:
     return np.column_stack([gx.ravel(), gy.ravel(), gz.ravel()])
 
 
-def press(soil: Soil, spacing: float, progress: bool = False) -> dict[str, np.ndarray | float]:
-    """Settle the bed and push the plate; penetration s [m] and pressure q [Pa] series."""
+def press(
+    soil: Soil,
+    spacing: float,
+    progress: bool = False,
+    checkpoint: PressCheckpoint | None = None,
+) -> dict[str, np.ndarray | float]:
+    """Settle the bed and push the plate; penetration s [m] and pressure q [Pa] series;
+    ``checkpoint`` as in :func:`validation.cases.pressing.press_down`."""
     markers = plate_markers(PLATE_WIDTH, spacing)
     width = round(PLATE_WIDTH / spacing) * spacing
-    bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING)
-    s, forces = press_from_contact(bed, spacing, TRAVEL * width, SPEED, progress)
+    bed = settled_bed(
+        soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING, checkpoint=checkpoint
+    )
+    s, forces = press_from_contact(
+        bed, spacing, TRAVEL * width, SPEED, progress, checkpoint=checkpoint
+    )
     return {
         "s": s,
         "q": forces / width**2,
@@ -92,11 +103,17 @@ def figure(run: dict, soil: Soil, path: Path, spacing: float) -> Path:
     return save(figure, path)
 
 
-def run(spacing: float, out_dir: Path, progress: bool = False) -> CaseResult:
-    """Push the plate into the default soil and compare with q_u (docs/validation.md §4)."""
+def run(
+    spacing: float,
+    out_dir: Path,
+    progress: bool = False,
+    checkpoint: PressCheckpoint | None = None,
+) -> CaseResult:
+    """Push the plate into the default soil and compare with q_u (docs/validation.md §4);
+    ``checkpoint`` saves the press so that a rerun resumes it (:mod:`validation.checkpoint`)."""
     started = time.perf_counter()
     soil = Soil()
-    pushed = press(soil, spacing, progress)
+    pushed = press(soil, spacing, progress, checkpoint)
     width = pushed["width"]
     measured = mean_over(pushed["s"], pushed["q"], WINDOW[0] * width, WINDOW[1] * width)
     depth = 0.5 * (WINDOW[0] + WINDOW[1]) * width

@@ -36,6 +36,7 @@ from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
 from rover_terrain_env.validation import check_choice
 from validation.cases import cylinder_tests as tests
 from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
+from validation.checkpoint import PressCheckpoint
 from validation.figures import save
 from validation.journal import thinned
 from validation.result import CaseResult, Comparison
@@ -95,10 +96,11 @@ def press(
     gap: float = 0.25,
     observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
     speed: float = SPEED,
+    checkpoint: PressCheckpoint | None = None,
 ) -> dict[str, np.ndarray | float]:
     """Settle the bed and push the rod from ``gap`` spacings above contact at ``speed``
     [m/s], with the terrain numerics ``settings`` (None: the solver's defaults); ``observe``
-    as in :func:`validation.cases.pressing.press_down`.
+    and ``checkpoint`` as in :func:`validation.cases.pressing.press_down`.
 
     Returns:
         ``s``: penetration [m] and ``load``: the soil's vertical force scaled to the
@@ -106,8 +108,10 @@ def press(
         base's cross-section [m^2].
     """
     markers = rod_markers(tests.DIAMETER, ROD_LENGTH, spacing)
-    bed = settled_bed(soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING, settings)
-    s, forces = press_from_contact(bed, spacing, TRAVEL, speed, progress, gap, observe)
+    bed = settled_bed(
+        soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING, settings, checkpoint
+    )
+    s, forces = press_from_contact(bed, spacing, TRAVEL, speed, progress, gap, observe, checkpoint)
     area = cross_section(markers, spacing)
     return {
         "s": s,
@@ -176,12 +180,14 @@ def run(
     out_dir: Path,
     progress: bool = False,
     friction_mapping: str = "direct_shear",
+    checkpoint: PressCheckpoint | None = None,
 ) -> CaseResult:
     """Push the rod into the scoria bed and compare with test 95 (docs/validation.md §4.4);
-    ``friction_mapping`` as in :func:`cone_friction`."""
+    ``friction_mapping`` as in :func:`cone_friction`; ``checkpoint`` saves the press so that
+    a rerun resumes it (:mod:`validation.checkpoint`)."""
     started = time.perf_counter()
     soil = scoria(friction_mapping)
-    pushed = press(soil, spacing, progress)
+    pushed = press(soil, spacing, progress, checkpoint=checkpoint)
     suffix = "" if friction_mapping == "direct_shear" else f"_{friction_mapping}"
     path = figure(pushed, out_dir / f"cylinder_d{spacing * 1000:g}mm{suffix}.png", spacing)
     details = {

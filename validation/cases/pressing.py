@@ -5,7 +5,8 @@ the wheel at rest of the wheel-drawbar case (§5): :func:`settled_bed` fills a c
 soil, parks the body above it and lets the bed settle; :func:`press_down` then moves the body's
 frame origin down at ``speed`` while the terrain steps, and reads the soil's vertical force on
 the body after every step; :func:`press_from_contact` does so for a flat base, from just above
-contact, and returns the penetration.
+contact, and returns the penetration. Given a :class:`~validation.checkpoint.PressCheckpoint`,
+the settle and the press save their progress and a rerun resumes from it.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 
 from rover_terrain_env.progress import progress_bar
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
+from validation.checkpoint import PressCheckpoint
 
 PARKING_HEIGHT = 0.3  # height of the body's origin above the bed while it settles [m]
 
@@ -52,9 +54,11 @@ def settled_bed(
     settle_s: float,
     damping: float,
     settings: SPHSettings | None = None,
+    checkpoint: PressCheckpoint | None = None,
 ) -> SettledBed:
     """Fill a container with a box of soil, park a body of ``markers`` above its centre and
-    let the bed settle under gravity.
+    let the bed settle under gravity, or, when ``checkpoint`` has a file, put the bed back
+    to its last saved state.
 
     Args:
         soil: the bed's material.
@@ -65,6 +69,7 @@ def settled_bed(
         settle_s: settling time [s].
         damping: velocity damping while settling [1/s].
         settings: terrain numerics (None: the solver's defaults).
+        checkpoint: where the settled bed is saved, and the press after it (None: no saves).
     """
     length, width, depth = bed
     terrain = CRMTerrain(soil=soil, spacing=spacing, settings=settings, arch="auto")
@@ -74,8 +79,12 @@ def settled_bed(
     centre = (0.5 * length, 0.5 * width)
     parked = (*centre, depth + PARKING_HEIGHT)
     terrain.set_body_state(body, parked, (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
+    if checkpoint is not None and checkpoint.resume(terrain):
+        return SettledBed(terrain, body, centre, checkpoint.surface)
     terrain.settle(settle_s, damping=damping)
     surface = float(terrain.positions()[:, 2].max()) + 0.5 * spacing
+    if checkpoint is not None:
+        checkpoint.settled(terrain, surface)
     return SettledBed(terrain, body, centre, surface)
 
 
@@ -87,11 +96,13 @@ def press_from_contact(
     progress: bool = False,
     gap: float = 0.25,
     observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
+    checkpoint: PressCheckpoint | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Press a body whose lowest marker layer lies at z = 0 of its frame (a flat base) at
     ``speed`` [m/s] from ``gap`` spacings above contact to half a spacing past the penetration
     ``travel`` [m], so that a window of one spacing about ``travel`` is covered;
-    ``observe`` as in :func:`press_down`.
+    ``observe`` and ``checkpoint`` (the one the bed was settled with) as in
+    :func:`press_down`.
 
     The soil meets the base d0 / 2 below its lowest markers, and the surface is that of
     :class:`SettledBed`, so the penetration is ``surface - (origin height - d0 / 2)``.
@@ -111,6 +122,7 @@ def press_from_contact(
         duration,
         progress=progress,
         observe=observe,
+        checkpoint=checkpoint,
     )
     return bed.surface - (heights - 0.5 * spacing), forces
 
@@ -132,6 +144,7 @@ def press_down(
     max_force: float = float("inf"),
     progress: bool = False,
     observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
+    checkpoint: PressCheckpoint | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Move ``body`` (unrotated) down at ``speed`` [m/s] for ``duration`` [s], or until the
     soil pushes back with ``max_force`` [N].
@@ -146,16 +159,23 @@ def press_down(
         max_force: stop once the vertical soil force reaches this [N].
         progress: show a tqdm bar of the simulated time.
         observe: called after every step with the terrain and the origin (x, y, z) that step
-            moved the body to [m], for diagnostics that read the soil's state as it sinks.
+            moved the body to [m], for diagnostics that read the soil's state as it sinks;
+            a resumed press calls it only for the steps after the last save.
+        checkpoint: saves the press every ``checkpoint.interval_s`` and, when the terrain
+            was resumed from it, goes on from its saved trace (None: no saves).
 
     Returns:
         The origin's height [m] and the soil's vertical force on the body [N] (positive up)
         after each step, two arrays of equal length.
     """
-    heights, forces = [], []
-    start = terrain.time
+    if checkpoint is None:
+        start, heights, forces = terrain.time, [], []
+    else:
+        done = checkpoint.trace(terrain.time)
+        start, heights, forces = done.start_time, done.heights.tolist(), done.forces.tolist()
     x, y = centre_xy
     with progress_bar(duration, progress) as bar:
+        bar.update(round(terrain.time - start, 4))
         while terrain.time - start < duration:
             z = start_z - speed * (terrain.time - start)
             terrain.set_body_state(body, (x, y, z), (1, 0, 0, 0), (0.0, 0.0, -speed), (0, 0, 0))
@@ -168,4 +188,6 @@ def press_down(
             bar.update(round(terrain.dt, 4))
             if forces[-1] >= max_force:
                 break
+            if checkpoint is not None:
+                checkpoint.save_if_due(terrain, start, heights, forces)
     return np.array(heights), np.array(forces)

@@ -1,0 +1,115 @@
+"""A press saved and resumed: a killed run goes on exactly where it was (validation.md §1)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rover_terrain_env.terrain import Soil, SPHSettings
+from rover_terrain_env.validation import ParameterError
+from validation.cases.pressing import centred_ticks, press_down, settled_bed
+from validation.checkpoint import PressCheckpoint
+
+SPACING = 0.04  # [m]
+BED = (0.32, 0.32, 0.12)  # [m]
+SPEED = 0.05  # [m/s]
+DURATION = 0.12  # [s]: the block's base goes from contact 6 mm into the bed
+INTERVAL = 0.03  # simulated seconds between saves [s]
+#: neighbour lists rebuilt every step (the default) and reused for up to ten steps
+LISTS = {"rebuilt": SPHSettings(), "reused": SPHSettings(rebuild_interval=10)}
+
+
+class KilledError(Exception):
+    """Stands for the kill of a running press."""
+
+
+def block() -> np.ndarray:
+    """A 2 x 2 x 3 block of markers with its lowest layer at z = 0 [m], shape (12, 3)."""
+    ticks = centred_ticks(2, SPACING)
+    return np.array([(x, y, k * SPACING) for k in range(3) for x in ticks for y in ticks])
+
+
+def press(
+    checkpoint: PressCheckpoint | None, lists: str = "rebuilt", kill_after: int | None = None
+):
+    """Settle (or resume) the bed and press the block with the neighbour lists ``lists``;
+    raise KilledError after ``kill_after`` steps of this call. Returns the heights, the forces and
+    the number of observed steps."""
+    settings = LISTS[lists]
+    bed = settled_bed(Soil(), SPACING, BED, block(), 0.05, 20.0, settings, checkpoint)
+    observed = []
+
+    def observe(terrain, origin) -> None:
+        observed.append(origin[2])
+        if kill_after is not None and len(observed) == kill_after:
+            raise KilledError
+
+    start_z = bed.surface + 0.5 * SPACING  # the soil meets the base d0 / 2 below it
+    heights, forces = press_down(
+        bed.terrain,
+        bed.body,
+        bed.centre_xy,
+        start_z,
+        SPEED,
+        DURATION,
+        observe=observe,
+        checkpoint=checkpoint,
+    )
+    return heights, forces, len(observed)
+
+
+@pytest.fixture(scope="module", params=sorted(LISTS))
+def run_through(request, tmp_path_factory) -> tuple[str, np.ndarray, np.ndarray]:
+    """The press with saves, never killed, for each kind of neighbour lists."""
+    path = tmp_path_factory.mktemp("through") / "press.npz"
+    heights, forces, _ = press(PressCheckpoint(path, "press", INTERVAL), request.param)
+    return request.param, heights, forces
+
+
+@pytest.mark.parametrize("kill_after", [5, 120])
+def test_a_killed_press_resumes_to_the_trace_of_one_run_through(
+    run_through, tmp_path: Path, kill_after: int
+) -> None:
+    """KilledError before its first save in the press (resumed from the settled bed) or after two
+    saves, the press resumed from its file gives the uninterrupted trace to every bit, also
+    when the lists are reused across steps, and the resumed run observes only the steps
+    after the last save."""
+    lists, *run_through = run_through
+    path = tmp_path / "press.npz"
+    with pytest.raises(KilledError):
+        press(PressCheckpoint(path, "press", INTERVAL), lists, kill_after)
+    with np.load(path) as saved:
+        done = len(saved["heights"])
+    assert (done > 0) == (kill_after > INTERVAL / DURATION * len(run_through[0]))
+    resumed = PressCheckpoint(path, "press", INTERVAL)
+    heights, forces, observed = press(resumed, lists)
+    np.testing.assert_array_equal(heights, run_through[0])
+    np.testing.assert_array_equal(forces, run_through[1])
+    assert resumed.resumed_at is not None
+    assert observed == len(heights) - done
+    assert float(np.max(run_through[1])) > 1.0  # the block did press the soil [N]
+    assert not path.with_name(path.name + ".partial").exists()
+
+
+def test_with_lists_rebuilt_every_step_saves_leave_the_trace_as_it_is(tmp_path: Path) -> None:
+    """Each save restores the terrain, which rebuilds the lists at the next step; the default
+    lists are rebuilt every step anyway, so a press with saves is the press without them."""
+    heights, forces, _ = press(PressCheckpoint(tmp_path / "press.npz", "press", INTERVAL))
+    plain_heights, plain_forces, _ = press(None)
+    np.testing.assert_array_equal(plain_heights, heights)
+    np.testing.assert_array_equal(plain_forces, forces)
+
+
+def test_a_checkpoint_of_another_run_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "press.npz"
+    with pytest.raises(KilledError):
+        press(PressCheckpoint(path, "press", INTERVAL), kill_after=1)
+    with pytest.raises(ParameterError, match=r"press\.npz holds 'press'; allowed: 'other'"):
+        press(PressCheckpoint(path, "other", INTERVAL))
+
+
+def test_the_save_interval_must_be_positive(tmp_path: Path) -> None:
+    with pytest.raises(ParameterError, match="interval_s"):
+        PressCheckpoint(tmp_path / "press.npz", "press", 0.0)

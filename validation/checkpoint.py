@@ -1,0 +1,142 @@
+"""Saved progress of a long press, so that a killed run resumes where it was
+(docs/validation.md §1).
+
+A press at 1 cm runs for hours; the sweep journals a case only when it ends. A
+:class:`PressCheckpoint` is one ``.npz`` file beside the journal that holds, once the bed has
+settled and then every ``interval_s`` of simulated press time, the soil's state, the settled
+surface, the instant the press began and its trace so far. A rerun of the same case finds
+the file, skips the settle and goes on from the last save.
+
+Every save ends by restoring the terrain from the state it has just written. Restoring only
+makes the solver rebuild its neighbour lists at the next step, so the physics is untouched;
+but the run then goes on exactly as a resumed one does, and a press killed and resumed gives
+the trace of the same press run through, to every bit. With the default lists, rebuilt at
+every step, a press with saves is the press without them, to every bit; with lists reused
+over several steps (``SPHSettings.rebuild_interval`` > 1) the saves move the rebuilds, which
+moves the trace by rounding.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from rover_terrain_env.terrain import CRMTerrain, TerrainState
+from rover_terrain_env.validation import ParameterError, check_range
+
+#: the fields of a terrain state that the file stores as arrays
+_STATE_ARRAYS = ("x", "v", "sig", "rho", "typ")
+
+
+@dataclass(frozen=True)
+class PressTrace:
+    """The part of a press already run.
+
+    Attributes:
+        start_time: terrain time at which the press began [s].
+        heights: the body origin's height after each step so far [m], 1-D.
+        forces: the soil's vertical force on the body after each step so far [N], 1-D.
+    """
+
+    start_time: float
+    heights: np.ndarray
+    forces: np.ndarray
+
+
+class PressCheckpoint:
+    """The checkpoint file of one press.
+
+    Args:
+        path: the ``.npz`` file; its folder is made on the first save.
+        label: what is being run (e.g. the journal key): a file saved under another label
+            is refused rather than resumed.
+        interval_s: simulated press time between saves [s], > 0.
+
+    Attributes:
+        surface: the settled bed's surface [m], once settled or resumed (NaN before).
+        resumed_at: terrain time of the state a rerun resumed from [s] (None: not resumed).
+    """
+
+    def __init__(self, path: Path, label: str, interval_s: float = 0.05) -> None:
+        self.path = Path(path)
+        self.label = label
+        self.interval_s = check_range("interval_s", interval_s, 0.0, 1e3, lo_open=True, unit="s")
+        self.surface = math.nan
+        self.resumed_at: float | None = None
+        self._trace: PressTrace | None = None
+        self._last_save = math.nan
+
+    def resume(self, terrain: CRMTerrain) -> bool:
+        """Put ``terrain`` (built as the saved run was, not yet stepped) back to the saved
+        state; False, with nothing changed, when there is no file yet."""
+        if not self.path.is_file():
+            return False
+        with np.load(self.path) as saved:
+            label = str(saved["label"])
+            if label != self.label:
+                raise ParameterError(
+                    f"checkpoint {self.path} holds {label!r}; allowed: {self.label!r} "
+                    "(delete the file to start this run afresh)"
+                )
+            state = TerrainState(
+                time=float(saved["time"]),
+                steps=int(saved["steps"]),
+                escaped=int(saved["escaped"]),
+                **{name: saved[name] for name in _STATE_ARRAYS},
+            )
+            self.surface = float(saved["surface"])
+            start = float(saved["start_time"])
+            if math.isfinite(start):
+                self._trace = PressTrace(start, saved["heights"], saved["forces"])
+        terrain.restore(state)
+        self._last_save = self.resumed_at = state.time
+        return True
+
+    def settled(self, terrain: CRMTerrain, surface: float) -> None:
+        """Save the settled bed, whose surface lies at ``surface`` [m], before the press."""
+        self.surface = surface
+        self._write(terrain, PressTrace(math.nan, np.zeros(0), np.zeros(0)))
+
+    def trace(self, now: float) -> PressTrace:
+        """The saved part of the press, or an empty one starting at ``now`` [s]."""
+        if self._trace is None:
+            self._last_save = now
+            return PressTrace(now, np.zeros(0), np.zeros(0))
+        return self._trace
+
+    def save_if_due(
+        self, terrain: CRMTerrain, start_time: float, heights: list[float], forces: list[float]
+    ) -> None:
+        """Save the press so far when ``interval_s`` has passed since the last save."""
+        if terrain.time - self._last_save >= self.interval_s:
+            self._write(terrain, PressTrace(start_time, np.array(heights), np.array(forces)))
+
+    def clear(self) -> None:
+        """Delete the file (once the run's result is journaled)."""
+        self.path.unlink(missing_ok=True)
+
+    def _write(self, terrain: CRMTerrain, trace: PressTrace) -> None:
+        """Write the file atomically, then restore ``terrain`` from what was written."""
+        state = terrain.snapshot()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        partial = self.path.with_name(self.path.name + ".partial")
+        with partial.open("wb") as stream:
+            np.savez(
+                stream,
+                label=np.array(self.label),
+                time=np.array(state.time),
+                steps=np.array(state.steps),
+                escaped=np.array(state.escaped),
+                surface=np.array(self.surface),
+                start_time=np.array(trace.start_time),
+                heights=trace.heights,
+                forces=trace.forces,
+                **{name: getattr(state, name) for name in _STATE_ARRAYS},
+            )
+        os.replace(partial, self.path)
+        terrain.restore(state)
+        self._last_save = state.time
