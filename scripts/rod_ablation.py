@@ -15,7 +15,9 @@ start height changed per variant, and samples the soil next to the rod every
   that none lies on the bed's free surface.
 
 For each it records the count, the fraction carrying no stress (flagged as free surface, or
-at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa].
+at the tension cut-off) and the mean pressure p = -tr(sigma) / 3 [Pa]. At the first step,
+with the rod still above the bed, it records the settled bed's state away from the rod
+(:func:`bed_state`): its at-rest ratio K0 and the share of its weight it carries.
 
 A particle's stress is exactly zero at the end of a step in which the free-surface test flagged
 it (or the tension cut-off struck it), and is rebuilt from zero by the next step's rate, so a
@@ -63,8 +65,8 @@ import numpy as np
 
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
 from rover_terrain_env.terrain.particles.output import heightmap
+from validation.cases import at_rest, cylinder_tests
 from validation.cases import cylinder_penetration as case
-from validation.cases import cylinder_tests
 from validation.journal import append_record, latest_records, thinned
 
 SAMPLE_TRAVEL = 0.05  # travel between samples [spacings]
@@ -77,18 +79,25 @@ WINDOW_RADIUS = 6.0  # strike window: distance beyond the rod's radius [spacings
 WINDOW_DEPTH = 8.0  # ... and depth below the rod's base [spacings]
 MAP_BIN = 0.5  # cell of the strike map [spacings]
 CLASSES = ("covered", "exposed")  # the particles of the strike window (module docstring)
+BED_RING = (2.0, 4.0)  # the bed's state is measured this many rod radii from the axis [-]
+BED_LAYER = (0.25, 0.75)  # ... between these fractions of the bed's depth [-]
+#: the settle damping [1/s] that lets the case's bed creep into its weight (twice critical
+#: for its fundamental mode, as the K0 case settles), against the case's 20 /s
+QUASI_STATIC = at_rest.quasi_static_damping(case.scoria(), SPHSettings().bulk_rate, case.DEPTH)
 
 
 @dataclass(frozen=True)
 class Variant:
     """One change against the case: terrain settings, soil fields, the height above
-    contact the rod starts from [spacings], or its speed [m/s]."""
+    contact the rod starts from [spacings], its speed [m/s], or the bed's settle damping
+    [1/s]."""
 
     name: str
     settings: dict[str, Any] = field(default_factory=dict)
     soil: dict[str, float] = field(default_factory=dict)
     gap: float = 0.25
     speed: float = case.SPEED
+    settle_damping: float = case.DAMPING
 
 
 VARIANTS = (
@@ -111,6 +120,9 @@ VARIANTS = (
     # viscous stress would?
     Variant("press at 2.5 cm/s", speed=0.025),
     Variant("press at 10 cm/s", speed=0.1),
+    # the case's lightly damped bed rings down past its weight, hangs part of it on the walls
+    # and keeps a high lateral stress (validation.md §3.3): does the rod feel that state?
+    Variant("bed settled quasi-statically", settle_damping=QUASI_STATIC),
 )
 
 
@@ -138,6 +150,32 @@ def without_stress(stress: np.ndarray) -> np.ndarray:
     """Boolean mask (n,) of the particles whose stress (n, 3, 3) [Pa] is exactly zero:
     flagged as free surface, or at the tension cut-off, in the last step."""
     return np.all(stress.reshape(len(stress), 9) == 0.0, axis=1)
+
+
+def bed_state(terrain: CRMTerrain, axis_xy: tuple[float, float], spacing: float) -> dict:
+    """The settled bed's state in the ring ``BED_RING`` rod radii from the axis through
+    ``axis_xy`` [m], between the fractions ``BED_LAYER`` of the bed's depth: K0 =
+    (sigma_xx + sigma_yy) / (2 sigma_zz) of the ring's mean stresses, and sigma_zz over the
+    weight above, rho g times the mean depth below the surface (the top particle centre plus
+    d0 / 2), as in ``validation.cases.at_rest``; and the ring's particle count."""
+    positions, stress = terrain.positions(), terrain.stress()
+    r = np.hypot(positions[:, 0] - axis_xy[0], positions[:, 1] - axis_xy[1])
+    z = positions[:, 2]
+    ring = (
+        (r >= BED_RING[0] * ROD_RADIUS)
+        & (r <= BED_RING[1] * ROD_RADIUS)
+        & (z >= BED_LAYER[0] * case.DEPTH)
+        & (z <= BED_LAYER[1] * case.DEPTH)
+    )
+    sigma_zz = float(np.mean(stress[ring, 2, 2]))
+    horizontal = 0.5 * float(np.mean(stress[ring, 0, 0]) + np.mean(stress[ring, 1, 1]))
+    depth = float(np.mean(z.max() + 0.5 * spacing - z[ring]))
+    weight = terrain.soil.rho * at_rest.GRAVITY * depth
+    return {
+        "k0": horizontal / sigma_zz,
+        "sigma_zz_over_weight": -sigma_zz / weight,
+        "particles": int(ring.sum()),
+    }
 
 
 def region_state(stress: np.ndarray, mask: np.ndarray) -> dict[str, float]:
@@ -312,13 +350,22 @@ def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
     settings = SPHSettings(**variant.settings) if variant.settings else None
     sampler = RegionSampler(spacing)
     counter = StrikeCounter(spacing)
+    bed: dict[str, float] = {}
 
     def observe(terrain: CRMTerrain, origin: tuple[float, float, float]) -> None:
+        if not bed:
+            bed.update(bed_state(terrain, origin[:2], spacing))
         sampler(terrain, origin)
         counter(terrain, origin)
 
     pushed = case.press(
-        soil, spacing, settings=settings, gap=variant.gap, observe=observe, speed=variant.speed
+        soil,
+        spacing,
+        settings=settings,
+        gap=variant.gap,
+        observe=observe,
+        speed=variant.speed,
+        settle_damping=variant.settle_damping,
     )
     s, load = pushed["s"], pushed["load"]
     samples = [{"s": float(s[row["step"]]), **row} for row in sampler.rows]
@@ -334,6 +381,8 @@ def run_variant(variant: Variant, spacing: float) -> dict[str, Any]:
         "load_n": thinned(load, 2, points=400),
         "samples": samples,
         "strikes": strike_summary(s, counter),
+        "settle_damping": variant.settle_damping,
+        "bed": bed,
         "wall_s": time.perf_counter() - started,
     }
 
@@ -423,7 +472,8 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
     """Markdown table: per variant the loads at the compared depths [N], the
     :func:`mean_ratio` of its trace, the number of drops down to the case's final penetration
     ``TRAVEL`` (the press goes half a spacing further), their mean depth of fall
-    (1 - trough / peak) and, for runs with strikes, the :func:`strike_rates`; test 95 first."""
+    (1 - trough / peak), for runs with strikes the :func:`strike_rates`, and for runs that
+    measured it the settled bed's K0 and carried weight (:func:`bed_state`); test 95 first."""
     depths = case.COMPARED_DEPTHS
     low, high = (f"{1000 * x:g}" for x in RATIO_RANGE)
     head = (
@@ -431,12 +481,12 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         + " | ".join(f"{1000 * d:g} mm" for d in depths)
         + f" | mean / test, {low}-{high} mm | drops to {1000 * case.TRAVEL:g} mm | fall"
         + "".join(f" | {name} strikes per step | {name}, in drop windows" for name in CLASSES)
-        + " |"
+        + " | bed K0 | bed sigma_zz / weight |"
     )
-    lines = [head, "|---|" + "---|" * (len(depths) + 3 + 2 * len(CLASSES))]
+    lines = [head, "|---|" + "---|" * (len(depths) + 5 + 2 * len(CLASSES))]
     test = cylinder_tests.TEST_95
     measured = " | ".join(f"{float(cylinder_tests.load_at(test, d)):.0f}" for d in depths)
-    lines.append(f"| Bendix test 95 | {measured} | 1 | |" + " | |" * len(CLASSES) + " |")
+    lines.append(f"| Bendix test 95 | {measured} | 1 | |" + " | |" * len(CLASSES) + " | | |")
     for variant in VARIANTS:
         row = rows.get(run_key(variant, spacing))
         if row is None:
@@ -449,8 +499,11 @@ def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
         if "strikes" in row:
             rates = [strike_rates(row, name) for name in CLASSES]
             strikes = " | ".join(f"{overall:.2f} | {drops:.2f}" for overall, drops in rates)
+        bed = row.get("bed")
+        state = f"{bed['k0']:.3f} | {bed['sigma_zz_over_weight']:.3f}" if bed else "- | -"
         lines.append(
-            f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} | {strikes} |"
+            f"| {variant.name} | {loads} | {ratio:.2f} | {len(falls)} | {fall} | {strikes} "
+            f"| {state} |"
         )
     return "\n".join(lines) + "\n"
 

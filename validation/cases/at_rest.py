@@ -46,14 +46,14 @@ def model_k0(soil: Soil, bulk_rate: str) -> tuple[float, float, float]:
     return max(elastic, cone), elastic, cone
 
 
-def quasi_static_damping(soil: Soil, bulk_rate: str) -> float:
+def quasi_static_damping(soil: Soil, bulk_rate: str, depth: float = DEPTH) -> float:
     """The settle damping [1/s] of the case: ``DAMPING_RATIO`` times the critical damping
-    2 omega of the bed's fundamental vertical mode, a quarter P wave over its depth, omega =
-    pi c_p / (2 ``DEPTH``) with the formula set's P-wave speed (``Soil.effective_moduli``).
-    For the default soil with ``"chrono"``: omega = 221 rad/s, damping 884 /s. A lighter
-    damping lets the bed ring down past its weight, which leaves lateral stress behind
-    (docs/validation.md §3.3)."""
-    omega = math.pi * soil.effective_moduli(bulk_rate).p_wave_speed / (2.0 * DEPTH)
+    2 omega of the fundamental vertical mode of a bed ``depth`` [m] deep, a quarter P wave
+    over its depth, omega = pi c_p / (2 depth) with the formula set's P-wave speed
+    (``Soil.effective_moduli``). For the default soil with ``"chrono"`` and the case's depth:
+    omega = 221 rad/s, damping 884 /s. A lighter damping lets the bed ring down past its
+    weight, which leaves lateral stress behind (docs/validation.md §3.3)."""
+    omega = math.pi * soil.effective_moduli(bulk_rate).p_wave_speed / (2.0 * depth)
     return DAMPING_RATIO * 2.0 * omega
 
 

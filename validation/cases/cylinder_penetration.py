@@ -97,10 +97,12 @@ def press(
     observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
     speed: float = SPEED,
     checkpoint: PressCheckpoint | None = None,
+    settle_damping: float = DAMPING,
 ) -> dict[str, np.ndarray | float]:
-    """Settle the bed and push the rod from ``gap`` spacings above contact at ``speed``
-    [m/s], with the terrain numerics ``settings`` (None: the solver's defaults); ``observe``
-    and ``checkpoint`` as in :func:`validation.cases.pressing.press_down`.
+    """Settle the bed with the velocity damping ``settle_damping`` [1/s] and push the rod
+    from ``gap`` spacings above contact at ``speed`` [m/s], with the terrain numerics
+    ``settings`` (None: the solver's defaults); ``observe`` and ``checkpoint`` as in
+    :func:`validation.cases.pressing.press_down`.
 
     Returns:
         ``s``: penetration [m] and ``load``: the soil's vertical force scaled to the
@@ -109,7 +111,7 @@ def press(
     """
     markers = rod_markers(tests.DIAMETER, ROD_LENGTH, spacing)
     bed = settled_bed(
-        soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING, settings, checkpoint
+        soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, settle_damping, settings, checkpoint
     )
     s, forces = press_from_contact(bed, spacing, TRAVEL, speed, progress, gap, observe, checkpoint)
     area = cross_section(markers, spacing)
