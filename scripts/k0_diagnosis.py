@@ -41,7 +41,7 @@ DAMPINGS = (200.0, 1000.0)
 @dataclass(frozen=True)
 class Variant:
     """One change against the case: terrain settings, or the settle's damping [1/s] (None:
-    the case's, ``validation.cases.at_rest.quasi_static_damping``)."""
+    the case's, ``validation.cases.settling.quasi_static_damping``)."""
 
     name: str
     settings: dict[str, Any] = field(default_factory=dict)

@@ -65,8 +65,8 @@ import numpy as np
 
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
 from rover_terrain_env.terrain.particles.output import heightmap
-from validation.cases import at_rest, cylinder_tests
 from validation.cases import cylinder_penetration as case
+from validation.cases import cylinder_tests, settling
 from validation.journal import append_record, latest_records, thinned
 
 SAMPLE_TRAVEL = 0.05  # travel between samples [spacings]
@@ -83,7 +83,7 @@ BED_RING = (2.0, 4.0)  # the bed's state is measured this many rod radii from th
 BED_LAYER = (0.25, 0.75)  # ... between these fractions of the bed's depth [-]
 #: the settle damping [1/s] that lets the case's bed creep into its weight (twice critical
 #: for its fundamental mode, as the K0 case settles), against the case's 20 /s
-QUASI_STATIC = at_rest.quasi_static_damping(case.scoria(), SPHSettings().bulk_rate, case.DEPTH)
+QUASI_STATIC = settling.quasi_static_damping(case.scoria(), SPHSettings().bulk_rate, case.DEPTH)
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ class Variant:
     soil: dict[str, float] = field(default_factory=dict)
     gap: float = 0.25
     speed: float = case.SPEED
-    settle_damping: float = case.DAMPING
+    settle_damping: float = settling.LIGHT_DAMPING
 
 
 VARIANTS = (
@@ -153,12 +153,10 @@ def without_stress(stress: np.ndarray) -> np.ndarray:
 
 
 def bed_state(terrain: CRMTerrain, axis_xy: tuple[float, float], spacing: float) -> dict:
-    """The settled bed's state in the ring ``BED_RING`` rod radii from the axis through
-    ``axis_xy`` [m], between the fractions ``BED_LAYER`` of the bed's depth: K0 =
-    (sigma_xx + sigma_yy) / (2 sigma_zz) of the ring's mean stresses, and sigma_zz over the
-    weight above, rho g times the mean depth below the surface (the top particle centre plus
-    d0 / 2), as in ``validation.cases.at_rest``; and the ring's particle count."""
-    positions, stress = terrain.positions(), terrain.stress()
+    """The settled bed's :func:`~validation.cases.settling.at_rest_state` in the ring
+    ``BED_RING`` rod radii from the axis through ``axis_xy`` [m], between the fractions
+    ``BED_LAYER`` of the bed's depth."""
+    positions = terrain.positions()
     r = np.hypot(positions[:, 0] - axis_xy[0], positions[:, 1] - axis_xy[1])
     z = positions[:, 2]
     ring = (
@@ -167,15 +165,7 @@ def bed_state(terrain: CRMTerrain, axis_xy: tuple[float, float], spacing: float)
         & (z >= BED_LAYER[0] * case.DEPTH)
         & (z <= BED_LAYER[1] * case.DEPTH)
     )
-    sigma_zz = float(np.mean(stress[ring, 2, 2]))
-    horizontal = 0.5 * float(np.mean(stress[ring, 0, 0]) + np.mean(stress[ring, 1, 1]))
-    depth = float(np.mean(z.max() + 0.5 * spacing - z[ring]))
-    weight = terrain.soil.rho * at_rest.GRAVITY * depth
-    return {
-        "k0": horizontal / sigma_zz,
-        "sigma_zz_over_weight": -sigma_zz / weight,
-        "particles": int(ring.sum()),
-    }
+    return settling.at_rest_state(positions, terrain.stress(), ring, spacing, terrain.soil.rho)
 
 
 def region_state(stress: np.ndarray, mask: np.ndarray) -> dict[str, float]:

@@ -6,8 +6,8 @@ drive (``validation.cases.wheel_drawbar.simulate``) at the slips in ``SLIPS`` wi
 setting, sand field, carriage speed or drive length changed per variant, journals each run
 (one JSON line, skipped on a rerun), and writes the table of DP/W per variant and slip next to
 the experiments. With ``--press`` it presses the wheel into each variant's bed instead
-(``validation.cases.wheel_drawbar.simulate_press``), for the variants that change the soil or
-the numerics, into the same journal.
+(``validation.cases.wheel_drawbar.simulate_press``), for the variants that change the soil,
+the numerics or the bed's settle, into the same journal.
 
 Usage::
 
@@ -47,13 +47,17 @@ def hardening_soil(ratio: float, dilatancy: float) -> dict[str, float]:
 @dataclass(frozen=True)
 class Variant:
     """One change against the case's default: terrain settings, sand fields, the carriage
-    speed [m/s] or the drive's length (in units of the case's 10 cm)."""
+    speed [m/s], the drive's length (in units of the case's 10 cm), or how the bed settles
+    (``bed_settle``, one of ``validation.cases.settling.BED_SETTLES``; None: the case's, a
+    drive's bin falling into its weight under the resting wheel and a press's bed settled
+    with light damping)."""
 
     name: str
     settings: dict[str, Any] = field(default_factory=dict)
     soil: dict[str, float] = field(default_factory=dict)
     travel_speed: float = wheel_drawbar.TRAVEL_SPEED
     drive_scale: float = 1.0
+    bed_settle: str | None = None
 
 
 VARIANTS = (
@@ -106,6 +110,9 @@ VARIANTS = (
     ),
     # the authors' own wheel-soil model needed a cohesion of 1 kPa to fit these runs
     Variant("cohesion 1 kPa (the authors' fitted value)", {}, {"cohesion": 1000.0}),
+    # a bed that falls into its weight rings down, hangs on its walls and keeps a high
+    # lateral stress (validation.md §3.3): one that creeps into it, in uniaxial strain
+    Variant("bed settled quasi-statically", bed_settle="quasi_static"),
 )
 
 
@@ -117,9 +124,9 @@ def run_key(variant: Variant, slip: float | None, spacing: float) -> str:
 
 
 def pressable(variant: Variant) -> bool:
-    """Whether a press tells the variant from the default: it changes the soil or the
-    numerics, not only the carriage speed or the drive's length."""
-    return bool(variant.settings or variant.soil) or variant.name == "default"
+    """Whether a press tells the variant from the default: it changes the soil, the
+    numerics or the bed's settle, not only the carriage speed or the drive's length."""
+    return bool(variant.settings or variant.soil or variant.bed_settle) or variant.name == "default"
 
 
 def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
@@ -178,7 +185,10 @@ def main() -> None:
         key = run_key(variant, slip, args.spacing)
         if slip is None:
             record = wheel_drawbar.simulate_press(
-                args.spacing, settings=variant.settings, soil=variant.soil
+                args.spacing,
+                settings=variant.settings,
+                soil=variant.soil,
+                bed_settle=variant.bed_settle or "light_damping",
             )
         else:
             record = wheel_drawbar.simulate(
@@ -189,6 +199,7 @@ def main() -> None:
                 soil=variant.soil,
                 travel_speed=variant.travel_speed,
                 drive_scale=variant.drive_scale,
+                bed_settle=variant.bed_settle,
             )
         done[key] = {"key": key, "variant": variant.name, **record}
         append_record(journal, done[key])

@@ -444,3 +444,39 @@ def test_variable_time_step_is_rejected_in_the_co_simulation():
 
     with pytest.raises(ParameterError, match="variable_time_step"):
         RoverEpisode("pull", SPACING, "cpu", sph_settings=SPHSettings(variable_time_step=True))
+
+
+@pytest.mark.parametrize("settle_s", [0.0, 0.15])
+def test_the_rigs_bin_settles_into_its_weight_before_the_wheel_lands_when_asked(settle_s):
+    """At the rig's first sample, before any step, a bin settled quasi-statically (damped at
+    twice critical for its 0.12 m depth, about 1 500 /s) carries the weight above its middle
+    layer far from the wheel within 10 %; without the settle it is still at zero stress."""
+    from rover_terrain_env.episode.rig import run_single_wheel
+
+    carried: list[float] = []
+
+    def first_sample(terrain, t: float) -> None:
+        if carried:
+            return
+        x, sigma = terrain.positions(), terrain.stress()
+        far = (x[:, 0] > 0.55) & (np.abs(x[:, 2] - 0.06) < 0.5 * SPACING)
+        depth = x[:, 2].max() + 0.5 * SPACING - x[far, 2]
+        carried.append(float(np.mean(-sigma[far, 2, 2]) / (terrain.soil.rho * 9.81 * depth.mean())))
+
+    result = run_single_wheel(
+        RESOLVED_AT_4CM,
+        spacing=SPACING,
+        arch="cpu",
+        max_time=0.02,
+        overrides={"length": 0.8},
+        on_sample=first_sample,
+        bed_settle_s=settle_s,
+        bed_settle_damping=1500.0,
+    )
+    assert result.status == "ok"
+    if settle_s:
+        assert carried[0] == pytest.approx(1.0, rel=0.1)
+        assert result.extra["bed_settle"] == {"s": settle_s, "damping_per_s": 1500.0}
+    else:
+        assert carried[0] == 0.0
+        assert "bed_settle" not in result.extra

@@ -62,6 +62,9 @@ CASE_PLANS: dict[str, list[tuple[str, float, dict[str, str]]]] = {
     "cylinder-compression-2cm": [
         ("cylinder-penetration", 0.02, {"friction_mapping": "triaxial_compression"})
     ],
+    "bearing-quasi-static": [
+        ("bearing-capacity", spacing, {"bed_settle": "quasi_static"}) for spacing in (0.02, 0.01)
+    ],
     "wheel-2cm": [("wheel-drawbar", 0.02, {})],
     "wheel-2cm-frictionless": [("wheel-drawbar", 0.02, {"body_slip": "free_slip"})],
     "wheel-1.5cm": [("wheel-drawbar", 0.015, {})],

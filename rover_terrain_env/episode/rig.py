@@ -22,6 +22,7 @@ from rover_terrain_env.progress import progress_bar
 from rover_terrain_env.results import EpisodeResult, arch_name
 from rover_terrain_env.scenarios import get_scenario
 from rover_terrain_env.scenarios.single_wheel import SingleWheelParams
+from rover_terrain_env.validation import check_range
 
 if TYPE_CHECKING:
     from rover_terrain_env.terrain import CRMTerrain, SPHSettings
@@ -130,13 +131,19 @@ def run_single_wheel(
     record_trajectory: bool = False,
     sph_settings: SPHSettings | None = None,
     on_sample: Callable[[CRMTerrain, float], None] | None = None,
+    bed_settle_s: float = 0.0,
+    bed_settle_damping: float = 0.0,
 ) -> EpisodeResult:
     """Run the rig with ``wheel`` (any positive geometry) and return its result.
 
     ``sph_settings`` are the terrain's numerical settings (default: ``SPHSettings()``, the
-    default formula set). ``on_sample``, if given, is called with the terrain and the time [s]
-    at every sample of the series, to read fields the result does not keep (the particles'
-    densities and stresses, the forces on the wheel's markers).
+    default formula set). With ``bed_settle_s`` > 0 [s] the bin settles that long before the
+    wheel is set on it, every particle active and velocities damped at
+    ``bed_settle_damping`` [1/s] (``CRMTerrain.settle``); by default it falls into its weight
+    under the resting wheel (docs/validation.md §3.3). ``on_sample``, if given, is called
+    with the terrain and the time [s] at every sample of the series, to read fields the
+    result does not keep (the particles' densities and stresses, the forces on the wheel's
+    markers).
 
     ``overrides`` are :class:`SingleWheelParams` fields (e.g. mass, omega, slope_deg, slip,
     length, width, depth); ``max_time`` replaces ``duration_s``. The result's ``extra`` holds
@@ -148,6 +155,8 @@ def run_single_wheel(
     from rover_terrain_env.vehicle import wheel_markers
 
     started = wallclock.perf_counter()
+    check_range("bed_settle_s", bed_settle_s, 0.0, 60.0, unit="s")
+    check_range("bed_settle_damping", bed_settle_damping, 0.0, 1e6, unit="1/s")
     spacing = resolve_spacing(spacing)
     values = dict(overrides or {})
     if max_time is not None:
@@ -171,6 +180,10 @@ def run_single_wheel(
     body = terrain.add_body(wheel_markers(wheel, spacing))
     size = params.active_domain_m
     terrain.set_active_domain(size=(size, size, size) if size else None, delay=0.0)
+    if bed_settle_s > 0.0:
+        parked = (params.start_x, 0.0, params.depth + params.wall_height + 2.0 * wheel.r_o)
+        terrain.set_body_state(body, parked, (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
+        terrain.settle(bed_settle_s, damping=bed_settle_damping)
     carriage = Carriage(params, wheel.r_o, float(terrain.dt))
     coupler = Coupler(terrain, carriage, [body])
     series: dict[str, list[float]] = {key: [] for key in SERIES_KEYS}
@@ -203,6 +216,8 @@ def run_single_wheel(
     power = np.asarray(series["torque_nm"]) * np.asarray(series["omega"])
     mean_power = float(np.mean(power[steady])) if np.any(steady) else float("nan")
     extra: dict[str, Any] = {**means, "series": series, "rig": params.to_dict()}
+    if bed_settle_s > 0.0:
+        extra["bed_settle"] = {"s": bed_settle_s, "damping_per_s": bed_settle_damping}
     nan = float("nan")
     return EpisodeResult(
         scenario="single-wheel",

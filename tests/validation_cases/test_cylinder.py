@@ -102,3 +102,13 @@ def test_a_press_that_reproduces_test_95_passes_and_one_10_percent_low_fails() -
     assert case.load_near(s, np.where(s < 0.05, 1.0, 3.0), 0.05, spacing) == pytest.approx(
         2.0, abs=0.01
     )
+
+
+@pytest.mark.parametrize("module", ["cylinder_penetration", "bearing_capacity"])
+def test_an_unknown_bed_settle_is_refused_before_the_bed_is_built(module: str, tmp_path) -> None:
+    import importlib
+
+    run = importlib.import_module(f"validation.cases.{module}").run
+    with pytest.raises(ParameterError, match="bed_settle='ringing'"):
+        run(0.03, tmp_path, bed_settle="ringing")
+    assert not any(tmp_path.iterdir())

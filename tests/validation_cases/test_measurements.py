@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from rover_terrain_env.terrain import Soil, SPHSettings
-from validation.cases import at_rest, bearing_theory, column_laws
+from rover_terrain_env.validation import ParameterError
+from validation.cases import at_rest, bearing_theory, column_laws, settling
 from validation.deposit import measure_deposit
 from validation.journal import (
     append_record,
@@ -117,9 +118,36 @@ def test_the_case_damps_the_bed_twice_critically() -> None:
     soil = Soil()
     c_p = math.sqrt(soil.E * (1 - soil.nu) / ((1 + soil.nu) * (1 - 2 * soil.nu) * soil.rho))
     omega = math.pi * c_p / (2.0 * at_rest.DEPTH)
-    damping = at_rest.quasi_static_damping(soil, SPHSettings().bulk_rate)
+    damping = settling.quasi_static_damping(soil, SPHSettings().bulk_rate, at_rest.DEPTH)
     assert damping / (2.0 * omega) == pytest.approx(2.0, rel=1e-9)
     assert damping == pytest.approx(884.0, rel=1e-3)  # the figure in docs/validation.md §3.2
+
+
+def test_the_bed_settles_are_light_damping_or_the_quasi_static_damping_of_the_beds_depth() -> None:
+    soil, rate = Soil(), SPHSettings().bulk_rate
+    assert settling.settle_damping("light_damping", soil, rate, 0.35) == settling.LIGHT_DAMPING
+    deep = settling.settle_damping("quasi_static", soil, rate, 0.4)
+    assert deep == pytest.approx(0.5 * settling.quasi_static_damping(soil, rate, 0.2))
+    with pytest.raises(ParameterError, match="bed_settle"):
+        settling.settle_damping("ringing", soil, rate, 0.2)
+
+
+def test_the_at_rest_state_of_a_lithostatic_bed_with_a_known_ratio() -> None:
+    """A bed whose stress is sigma_zz = -rho g depth and sigma_xx = sigma_yy = K sigma_zz at
+    every particle gives back K and a carried weight of 1, the depth measured from the top
+    particle plus d0 / 2."""
+    rho, spacing, ratio = 1500.0, 0.02, 0.45
+    z = np.arange(10) * spacing + 0.5 * spacing
+    positions = np.column_stack([np.zeros(10), np.zeros(10), z])
+    depth = z.max() + 0.5 * spacing - z
+    stress = np.zeros((10, 3, 3))
+    stress[:, 2, 2] = -rho * settling.GRAVITY * depth
+    stress[:, 0, 0] = stress[:, 1, 1] = ratio * stress[:, 2, 2]
+    region = (z > 0.05) & (z < 0.15)
+    state = settling.at_rest_state(positions, stress, region, spacing, rho)
+    assert state["k0"] == pytest.approx(ratio, rel=1e-12)
+    assert state["sigma_zz_over_weight"] == pytest.approx(1.0, rel=1e-12)
+    assert state["particles"] == int(region.sum())
 
 
 def test_the_middle_strain_is_the_slope_of_the_displacement() -> None:

@@ -1,17 +1,17 @@
 """Case: the at-rest lateral stress ratio K0 of a settled bed (docs/validation.md §3).
 
 A bed ``BED`` wide and ``DEPTH`` deep, started at zero stress, settles under gravity with
-velocity damping of ``DAMPING_RATIO`` times critical for its fundamental vertical mode
-(:func:`quasi_static_damping`), so that it creeps into its weight instead of falling into it
-and ringing down. In the middle of the bed (a quarter of the width around the centre, from a
-quarter to three quarters of the depth) K0 = (sigma_xx + sigma_yy) / (2 sigma_zz). The bed is
-laterally confined and loaded by its own weight only, so the hypoelastic law follows uniaxial
-strain: K0 = nu / (1 - nu) with the formula set's effective Poisson ratio while that state is
-inside the yield cone, else the cone's limit K_c = (sqrt 3 - mu) / (sqrt 3 + 2 mu) of a
-triaxial-compression stress on tau = mu p (docs/validation.md §3.1). Jaky's empirical
-K0 = 1 - sin(phi) of normally consolidated sand is the experimental reference, with phi the
-angle the model's cone matches in triaxial compression, the stress state of the bed and of
-the tests behind Jaky's law (``Soil.friction_angles``, docs/terrain.md §5.5).
+velocity damping of twice critical for its fundamental vertical mode
+(:func:`validation.cases.settling.quasi_static_damping`), so that it creeps into its weight
+instead of falling into it and ringing down. In the middle of the bed (a quarter of the width
+around the centre, from a quarter to three quarters of the depth) K0 = (sigma_xx + sigma_yy) /
+(2 sigma_zz). The bed is laterally confined and loaded by its own weight only, so the
+hypoelastic law follows uniaxial strain: K0 = nu / (1 - nu) with the formula set's effective
+Poisson ratio while that state is inside the yield cone, else the cone's limit K_c = (sqrt 3 -
+mu) / (sqrt 3 + 2 mu) of a triaxial-compression stress on tau = mu p (docs/validation.md §3.1).
+Jaky's empirical K0 = 1 - sin(phi) of normally consolidated sand is the experimental reference,
+with phi the angle the model's cone matches in triaxial compression, the stress state of the
+bed and of the tests behind Jaky's law (``Soil.friction_angles``, docs/terrain.md §5.5).
 """
 
 from __future__ import annotations
@@ -23,14 +23,13 @@ from pathlib import Path
 import numpy as np
 
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
+from validation.cases.settling import GRAVITY, quasi_static_damping
 from validation.figures import save
 from validation.result import CaseResult, Comparison
 
 BED = 0.4  # side of the square bed [m]
 DEPTH = 0.2  # bed depth [m]
 SETTLE_S = 0.5  # settling time [s]
-DAMPING_RATIO = 2.0  # settle damping over the critical damping of the bed's fundamental mode
-GRAVITY = 9.81  # [m/s^2]
 FORMULA_SETS = ("chrono", "paper_code")
 MODEL_BAND = 0.1  # relative band about the constitutive law's K0 (docs/validation.md §3.2)
 JAKY_BAND = 0.2  # relative band about Jaky's K0 (docs/validation.md §3.2)
@@ -46,26 +45,15 @@ def model_k0(soil: Soil, bulk_rate: str) -> tuple[float, float, float]:
     return max(elastic, cone), elastic, cone
 
 
-def quasi_static_damping(soil: Soil, bulk_rate: str, depth: float = DEPTH) -> float:
-    """The settle damping [1/s] of the case: ``DAMPING_RATIO`` times the critical damping
-    2 omega of the fundamental vertical mode of a bed ``depth`` [m] deep, a quarter P wave
-    over its depth, omega = pi c_p / (2 depth) with the formula set's P-wave speed
-    (``Soil.effective_moduli``). For the default soil with ``"chrono"`` and the case's depth:
-    omega = 221 rad/s, damping 884 /s. A lighter damping lets the bed ring down past its
-    weight, which leaves lateral stress behind (docs/validation.md §3.3)."""
-    omega = math.pi * soil.effective_moduli(bulk_rate).p_wave_speed / (2.0 * depth)
-    return DAMPING_RATIO * 2.0 * omega
-
-
 def settled_stress(
     soil: Soil, settings: SPHSettings, spacing: float, damping: float | None = None
 ) -> dict[str, float]:
-    """Settle the bed with velocity damping ``damping`` [1/s] (None: the case's
-    :func:`quasi_static_damping`); the middle region's mean stresses [Pa], depth [m] and mean
-    strains over the settle (:func:`middle_strain`), the K0 that the elastic law gives for
-    those strains (:func:`elastic_k0`), and the damping."""
+    """Settle the bed with velocity damping ``damping`` [1/s] (None: the case's,
+    ``quasi_static_damping`` for its depth); the middle region's mean stresses [Pa], depth
+    [m] and mean strains over the settle (:func:`middle_strain`), the K0 that the elastic law
+    gives for those strains (:func:`elastic_k0`), and the damping."""
     if damping is None:
-        damping = quasi_static_damping(soil, settings.bulk_rate)
+        damping = quasi_static_damping(soil, settings.bulk_rate, DEPTH)
     terrain = CRMTerrain(soil=soil, spacing=spacing, settings=settings, arch="auto")
     terrain.add_soil_box((0.0, 0.0, 0.0), (BED, BED, DEPTH))
     terrain.add_container((0.0, 0.0, 0.0), (BED, BED, DEPTH + 2 * spacing))

@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from rover_terrain_env.terrain import Soil
+from rover_terrain_env.terrain import Soil, SPHSettings
 from validation.cases import bearing_theory
 from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
+from validation.cases.settling import LIGHT_DAMPING, settle_damping
 from validation.checkpoint import PressCheckpoint
 from validation.figures import save
 from validation.journal import thinned
@@ -34,7 +35,7 @@ PLATE_WIDTH = 0.1  # B [m]
 SPEED = 0.05  # downward plate speed [m/s]
 TRAVEL = 0.25  # final penetration in units of B [-]
 WINDOW = (0.08, 0.12)  # penetration window of the capacity, in units of B [-]
-SETTLE_S, DAMPING = 0.3, 20.0  # bed settling time [s] and damping [1/s]
+SETTLE_S = 0.3  # bed settling time [s]
 GRAVITY = 9.81  # [m/s^2]
 
 
@@ -52,13 +53,15 @@ def press(
     spacing: float,
     progress: bool = False,
     checkpoint: PressCheckpoint | None = None,
+    settle_damping: float = LIGHT_DAMPING,
 ) -> dict[str, np.ndarray | float]:
-    """Settle the bed and push the plate; penetration s [m] and pressure q [Pa] series;
-    ``checkpoint`` as in :func:`validation.cases.pressing.press_down`."""
+    """Settle the bed with the velocity damping ``settle_damping`` [1/s] and push the plate;
+    penetration s [m] and pressure q [Pa] series; ``checkpoint`` as in
+    :func:`validation.cases.pressing.press_down`."""
     markers = plate_markers(PLATE_WIDTH, spacing)
     width = round(PLATE_WIDTH / spacing) * spacing
     bed = settled_bed(
-        soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, DAMPING, checkpoint=checkpoint
+        soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, settle_damping, checkpoint=checkpoint
     )
     s, forces = press_from_contact(
         bed, spacing, TRAVEL * width, SPEED, progress, checkpoint=checkpoint
@@ -108,12 +111,15 @@ def run(
     out_dir: Path,
     progress: bool = False,
     checkpoint: PressCheckpoint | None = None,
+    bed_settle: str = "light_damping",
 ) -> CaseResult:
     """Push the plate into the default soil and compare with q_u (docs/validation.md §4);
-    ``checkpoint`` saves the press so that a rerun resumes it (:mod:`validation.checkpoint`)."""
+    ``checkpoint`` saves the press so that a rerun resumes it (:mod:`validation.checkpoint`);
+    ``bed_settle`` is how the bed settles (:mod:`validation.cases.settling`)."""
     started = time.perf_counter()
     soil = Soil()
-    pushed = press(soil, spacing, progress, checkpoint)
+    damping = settle_damping(bed_settle, soil, SPHSettings().bulk_rate, DEPTH)
+    pushed = press(soil, spacing, progress, checkpoint, damping)
     width = pushed["width"]
     measured = mean_over(pushed["s"], pushed["q"], WINDOW[0] * width, WINDOW[1] * width)
     depth = 0.5 * (WINDOW[0] + WINDOW[1]) * width
@@ -128,12 +134,15 @@ def run(
         (values[0], values[-1]),
         "Meyerhof 1963, Hansen 1970, Vesic 1973",
     )
-    path = figure(pushed, soil, out_dir / f"bearing_d{spacing * 1000:g}mm.png", spacing)
+    suffix = "" if bed_settle == "light_damping" else f"_{bed_settle}"
+    path = figure(pushed, soil, out_dir / f"bearing_d{spacing * 1000:g}mm{suffix}.png", spacing)
     details = {
         "soil": soil.to_dict(),
         "friction_angle_deg": angles.triaxial_compression,
         "plate_width_m": width,
         "speed_m_s": SPEED,
+        "bed_settle": bed_settle,
+        "settle_damping_per_s": damping,
         "theory_pa": theory,
         "theory_plane_strain_collapse_pa": theory_at(angles.steady_shear, soil, width, depth),
         "s_m": thinned(pushed["s"], 5),

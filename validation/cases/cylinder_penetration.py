@@ -36,6 +36,7 @@ from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
 from rover_terrain_env.validation import check_choice
 from validation.cases import cylinder_tests as tests
 from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
+from validation.cases.settling import LIGHT_DAMPING, settle_damping
 from validation.checkpoint import PressCheckpoint
 from validation.figures import save
 from validation.journal import thinned
@@ -47,7 +48,7 @@ SPEED = 0.05  # downward speed of the rod [m/s] (the report's rate series: 1-4 i
 TRAVEL = 0.125  # final penetration [m]
 ROD_LENGTH = 0.2  # length of the marker rod [m]: above the surface at the final penetration
 COMPARED_DEPTHS = (0.025, 0.05, 0.075, 0.1)  # penetrations compared with the test [m]
-SETTLE_S, DAMPING = 0.3, 20.0  # bed settling time [s] and damping [1/s]
+SETTLE_S = 0.3  # bed settling time [s]
 FRICTION_MAPPINGS = ("direct_shear", "triaxial_compression")
 
 
@@ -97,7 +98,7 @@ def press(
     observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None = None,
     speed: float = SPEED,
     checkpoint: PressCheckpoint | None = None,
-    settle_damping: float = DAMPING,
+    settle_damping: float = LIGHT_DAMPING,
 ) -> dict[str, np.ndarray | float]:
     """Settle the bed with the velocity damping ``settle_damping`` [1/s] and push the rod
     from ``gap`` spacings above contact at ``speed`` [m/s], with the terrain numerics
@@ -183,14 +184,18 @@ def run(
     progress: bool = False,
     friction_mapping: str = "direct_shear",
     checkpoint: PressCheckpoint | None = None,
+    bed_settle: str = "light_damping",
 ) -> CaseResult:
     """Push the rod into the scoria bed and compare with test 95 (docs/validation.md §4.4);
     ``friction_mapping`` as in :func:`cone_friction`; ``checkpoint`` saves the press so that
-    a rerun resumes it (:mod:`validation.checkpoint`)."""
+    a rerun resumes it (:mod:`validation.checkpoint`); ``bed_settle`` is how the bed settles
+    (:mod:`validation.cases.settling`)."""
     started = time.perf_counter()
     soil = scoria(friction_mapping)
-    pushed = press(soil, spacing, progress, checkpoint=checkpoint)
+    damping = settle_damping(bed_settle, soil, SPHSettings().bulk_rate, DEPTH)
+    pushed = press(soil, spacing, progress, checkpoint=checkpoint, settle_damping=damping)
     suffix = "" if friction_mapping == "direct_shear" else f"_{friction_mapping}"
+    suffix += "" if bed_settle == "light_damping" else f"_{bed_settle}"
     path = figure(pushed, out_dir / f"cylinder_d{spacing * 1000:g}mm{suffix}.png", spacing)
     details = {
         "soil": soil.to_dict(),
@@ -200,6 +205,8 @@ def run(
         "marker_area_m2": pushed["marker_area"],
         "speed_m_s": SPEED,
         "bed_m": [BED, BED, DEPTH],
+        "bed_settle": bed_settle,
+        "settle_damping_per_s": damping,
         "relative_band": tests.relative_band(),
         "s_m": thinned(pushed["s"], 5),
         "load_n": thinned(pushed["load"], 2),

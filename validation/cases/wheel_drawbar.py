@@ -25,6 +25,7 @@ from rover_terrain_env.scenarios.single_wheel import SingleWheelParams
 from rover_terrain_env.terrain import SPHSettings
 from rover_terrain_env.validation import ParameterError
 from validation.cases.pressing import press_down, settled_bed
+from validation.cases.settling import LIGHT_DAMPING, settle_damping
 from validation.cases.wheel_tests import (
     BAND_SD,
     SOURCE,
@@ -59,7 +60,7 @@ MAX_DRIVE_SCALE = 3.0
 PRESS_SPEED = 0.01  # [m/s]; the static tests pressed at about 4 mm/s
 PRESS_DEPTH = 0.03  # deepest press [m]
 PRESS_BED = (0.3, 0.3, 0.12)  # bed of the press [m]
-SETTLE_S, SETTLE_DAMPING = 0.3, 20.0  # bed settling before the press [s], [1/s]
+SETTLE_S = 0.3  # bed settling before the press [s]
 FORCE_SMOOTHING = 10  # steps of the moving mean of the press force
 
 
@@ -82,7 +83,7 @@ def setup(body_slip: str = "no_slip") -> dict[str, Any]:
         "press_speed": PRESS_SPEED,
         "press_depth": PRESS_DEPTH,
         "press_bed": PRESS_BED,
-        "settle": [SETTLE_S, SETTLE_DAMPING],
+        "settle": [SETTLE_S, LIGHT_DAMPING],
         "force_smoothing": FORCE_SMOOTHING,
         "sinkage_datum": "effective rim, r_o + d0/2",
         "sand": sand().to_dict(),
@@ -151,11 +152,13 @@ def simulate_press(
     body_slip: str = "no_slip",
     settings: Mapping[str, Any] | None = None,
     soil: Mapping[str, float] | None = None,
+    bed_settle: str = "light_damping",
 ) -> dict[str, Any]:
     """Press the smooth wheel into a settled bed of the sand at PRESS_SPEED, as the static
     tests did; the sinkage [m] at which it first carries each load of STATIC_COMPARED_N.
     ``settings`` and ``soil`` override terrain settings and sand fields as in
-    :func:`simulate`, and are recorded with the result.
+    :func:`simulate`, ``bed_settle`` is how the bed settles
+    (:mod:`validation.cases.settling`); all are recorded with the result.
 
     Sinkage is measured from the settled surface (the top particle centres plus d0 / 2) to the
     bottom of the effective rim (:func:`effective_radius`); the press starts with it a quarter
@@ -164,14 +167,16 @@ def simulate_press(
     from rover_terrain_env.vehicle import wheel_markers
 
     started = time.perf_counter()
+    bed_soil, numerics = sand(**(soil or {})), _settings(body_slip, **(settings or {}))
+    damping = settle_damping(bed_settle, bed_soil, numerics.bulk_rate, PRESS_BED[2])
     bed = settled_bed(
-        sand(**(soil or {})),
+        bed_soil,
         spacing,
         PRESS_BED,
         wheel_markers(wheel_design("smooth"), spacing),
         SETTLE_S,
-        SETTLE_DAMPING,
-        _settings(body_slip, **(settings or {})),
+        damping,
+        numerics,
     )
     radius = effective_radius(spacing)
     start_z = bed.surface + radius + 0.25 * spacing
@@ -199,6 +204,7 @@ def simulate_press(
         "body_slip": body_slip,
         "settings_overrides": dict(settings or {}),
         "soil_overrides": dict(soil or {}),
+        "bed_settle": bed_settle,
         "status": "ok" if np.all(np.isfinite(carried)) else "short",
         "sinkage_at_loads_m": carried,
         "formula_set": bed.terrain.settings.formula_set,
@@ -219,13 +225,17 @@ def simulate(
     travel_speed: float = TRAVEL_SPEED,
     drive_scale: float = 1.0,
     on_sample: Callable[[CRMTerrain, float], None] | None = None,
+    bed_settle: str | None = None,
 ) -> dict[str, Any]:
     """Run the rig at one (wheel, slip); DP/W, sinkage and the drift of DP in the window.
 
     ``body_slip`` is the wheel surface's slip condition (docs/terrain.md §8.3); ``settings``
     and ``soil`` override further terrain settings and sand fields, ``travel_speed`` [m/s]
     the carriage speed and ``drive_scale`` the drive's length in units of 10 cm (the
-    ablation of ``scripts/wheel_ablation.py``); all are recorded with the result.
+    ablation of ``scripts/wheel_ablation.py``); ``bed_settle`` None lets the bin fall into its
+    weight under the resting wheel, as the rig does, and a settle of
+    :mod:`validation.cases.settling` settles it for ``SETTLE_S`` first; all are recorded with
+    the result.
     ``on_sample`` is called with the terrain and the time [s] at every sample
     (``run_single_wheel``). ``slip_at_effective_rim`` says where the measured slip holds: at
     the effective rim the soil meets (the case's datum) or at the wheel's radius (the rig's,
@@ -234,13 +244,19 @@ def simulate(
 
     slip_radius = effective_radius(spacing) if slip_at_effective_rim else WHEEL_RADIUS
     overrides = rig_overrides(point, travel_speed, drive_scale, slip_radius)
+    bed_soil, numerics = sand(**(soil or {})), _settings(body_slip, **(settings or {}))
+    settle = {}
+    if bed_settle is not None:
+        damping = settle_damping(bed_settle, bed_soil, numerics.bulk_rate, BIN["depth"])
+        settle = {"bed_settle_s": SETTLE_S, "bed_settle_damping": damping}
     result = run_single_wheel(
         wheel_design(point.wheel),
         spacing=spacing,
-        soil=sand(**(soil or {})).to_dict(),
+        soil=bed_soil.to_dict(),
         overrides=overrides,
-        sph_settings=_settings(body_slip, **(settings or {})),
+        sph_settings=numerics,
         on_sample=on_sample,
+        **settle,
     )
     series = result.extra["series"]
     t = np.asarray(series["t"])
@@ -259,6 +275,7 @@ def simulate(
         "soil_overrides": dict(soil or {}),
         "travel_speed": travel_speed,
         "drive_scale": drive_scale,
+        "bed_settle": bed_settle,
         "slip_radius_m": slip_radius,
         "status": result.status,
         "ratio": result.extra["drawbar_n"] / load,
