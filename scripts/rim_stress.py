@@ -3,21 +3,24 @@
 Drives the smooth wheel of the wheel-drawbar case (docs/validation.md §5) at one slip and
 spacing, with optional sand and terrain overrides, and reads the soil's force on every rim
 marker (``CRMTerrain.marker_forces``) at each sample of the case's steady window. Around the
-rim, at the angle theta from the bottom (positive towards the direction of travel), the
-force is split into the pressure sigma, pushing on the rim towards its axis, and the shear
-tau along the rim, positive where it pushes the bottom of the rim forward; each is summed
-over the rim's width and the markers' layers in 10 degree bins and divided by the bin's area
-on the effective rim (radius r_o + d0/2, docs/vehicle.md §2.3). The drawbar pull is then the
-sum of two parts:
+rim, at the angle theta from the bottom (positive towards the direction of travel), the force
+is split into the pressure sigma, pushing on the rim towards its axis, and the shear tau along
+the rim, positive where it pushes the bottom of the rim forward; each is summed over the rim's
+width and the markers' layers in 10 degree bins and divided by the bin's area on the effective
+rim (radius r_o + d0/2, docs/vehicle.md §2.3). The drawbar pull is then the sum of two parts:
 
     DP = sum(-sigma sin(theta) + tau cos(theta)) dA,
 
 the pressure part (negative where the soil ahead of the wheel pushes it back) and the shear
-part (the traction). Over the same window it records the soil's surface along the wheel's
-path: the highest particle centre in bins of x about the wheel's centre one spacing wide
-(narrower bins would often miss the top layer), over the strip the rim covers
-(|y - y_wheel| <= b/2). Writes ``<out>/<name>.json`` (bins, parts,
-profile, the case's record) and a figure of every JSON in ``<out>`` (``--figure``, default
+part (the traction). Over the same window it records the soil's surface along the wheel's path:
+the highest particle centre in bins of x about the wheel's centre one spacing wide (narrower
+bins would often miss the top layer), over the strip the rim covers (|y - y_wheel| <= b/2), and
+the at-rest state of the bed ahead of the wheel (``validation.cases.settling.at_rest_state``:
+K0 and the share of its weight it carries) in the block ``AHEAD`` wheel radii ahead of its
+centre, as wide as the rim, in the middle half of the bin's depth: soil the wheel is about to
+meet, inside its active box. ``--bed-settle`` settles the bin before the wheel lands
+(``wheel_drawbar.simulate``). Writes ``<out>/<name>.json`` (bins, parts, profile, bed ahead,
+the case's record) and a figure of every JSON in ``<out>`` (``--figure``, default
 ``<out>/rim_stress.png``). docs/traction.md §4 quotes them.
 
 Usage::
@@ -37,11 +40,12 @@ from pathlib import Path
 import numpy as np
 
 from rover_terrain_env.terrain import CRMTerrain
-from validation.cases import wheel_drawbar, wheel_tests
+from validation.cases import settling, wheel_drawbar, wheel_tests
 
 BIN_DEG = 10.0  # width of the angle bins [deg]
 EDGES = np.arange(-180.0, 180.0 + BIN_DEG, BIN_DEG)  # bin edges [deg]
 PROFILE_REACH = 0.15  # the surface profile spans x - x_wheel in [-reach, reach] [m]
+AHEAD = (2.0, 3.0)  # the bed ahead: x - x_wheel in this range of wheel radii [-]
 
 
 def surface_profile(
@@ -97,6 +101,12 @@ def main() -> None:
         action="store_true",
         help="the slip holds at the effective rim r_o + d0/2, not at the wheel's radius",
     )
+    parser.add_argument(
+        "--bed-settle",
+        choices=settling.BED_SETTLES,
+        default=None,
+        help="settle the bin before the wheel lands (default: it falls under the resting wheel)",
+    )
     parser.add_argument("--out", default="out/rim_stress", help="output folder")
     parser.add_argument("--figure", default=None, help="figure path (default <out>/rim_stress.png)")
     args = parser.parse_args()
@@ -110,7 +120,9 @@ def main() -> None:
     sums = {"pressure_n": np.zeros(nbins), "shear_n": np.zeros(nbins)}
     parts = {"pressure": [], "shear": []}
     profiles = []
+    ahead: list[dict[str, float]] = []
     width = wheel_tests.wheel_design("smooth").width
+    depth = wheel_drawbar.BIN["depth"]
     bins = max(1, round(PROFILE_REACH / args.spacing))
     edges = np.linspace(-bins * args.spacing, bins * args.spacing, 2 * bins + 1)
 
@@ -119,7 +131,19 @@ def main() -> None:
             return
         markers, forces = terrain.marker_forces(0)
         centre = markers.mean(axis=0)
-        profiles.append(surface_profile(terrain.positions(), centre, 0.5 * width, edges))
+        positions = terrain.positions()
+        profiles.append(surface_profile(positions, centre, 0.5 * width, edges))
+        d = positions - centre
+        block = (
+            (d[:, 0] >= AHEAD[0] * wheel_tests.WHEEL_RADIUS)
+            & (d[:, 0] <= AHEAD[1] * wheel_tests.WHEEL_RADIUS)
+            & (np.abs(d[:, 1]) <= 0.5 * width)
+            & (np.abs(positions[:, 2] - 0.5 * depth) <= 0.25 * depth)
+        )
+        state = settling.at_rest_state(
+            positions, terrain.stress(), block, args.spacing, terrain.soil.rho
+        )
+        ahead.append(state)
         parts_now = rim_components(markers, forces)
         theta = np.radians(parts_now["theta_deg"])
         parts["pressure"].append(float((-parts_now["pressure_n"] * np.sin(theta)).sum()))
@@ -136,6 +160,7 @@ def main() -> None:
         travel_speed=args.travel_speed,
         on_sample=read,
         slip_at_effective_rim=args.slip_at_effective_rim,
+        bed_settle=args.bed_settle,
     )
     samples = len(parts["pressure"])
     if samples == 0:
@@ -149,6 +174,7 @@ def main() -> None:
         "soil_overrides": json.loads(args.soil),
         "settings_overrides": json.loads(args.settings),
         "travel_speed": args.travel_speed,
+        "bed_settle": args.bed_settle,
         "slip_radius_m": record["slip_radius_m"],
         "samples": samples,
         "theta_deg": (0.5 * (EDGES[:-1] + EDGES[1:])).tolist(),
@@ -163,13 +189,20 @@ def main() -> None:
             None if np.isnan(top) else float(top) for top in _mean_profile(np.asarray(profiles))
         ],
         "effective_radius_m": radius,
+        "bed_ahead": {
+            "k0": float(np.mean([a["k0"] for a in ahead])),
+            "sigma_zz_over_weight": float(np.mean([a["sigma_zz_over_weight"] for a in ahead])),
+            "particles": float(np.mean([a["particles"] for a in ahead])),
+        },
         "status": record["status"],
     }
     (out / f"{args.name}.json").write_text(json.dumps(result, indent=1))
     print(
         f"{args.name}: DP/W {result['dp_over_w']:+.3f} = pressure "
         f"{result['dp_pressure_over_w']:+.3f} + shear {result['dp_shear_over_w']:+.3f} "
-        f"(rim markers, {samples} samples), sinkage {1e3 * result['sinkage_m']:.1f} mm"
+        f"(rim markers, {samples} samples), sinkage {1e3 * result['sinkage_m']:.1f} mm; "
+        f"bed ahead K0 {result['bed_ahead']['k0']:.3f}, "
+        f"sigma_zz / weight {result['bed_ahead']['sigma_zz_over_weight']:.3f}"
     )
     figure(out, Path(args.figure) if args.figure else out / "rim_stress.png")
 
