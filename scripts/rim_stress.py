@@ -16,9 +16,10 @@ part (the traction). Over the same window it records the soil's surface along th
 the highest particle centre in bins of x about the wheel's centre one spacing wide (narrower
 bins would often miss the top layer), over the strip the rim covers (|y - y_wheel| <= b/2), and
 the at-rest state of the bed ahead of the wheel (``validation.cases.settling.at_rest_state``:
-K0 and the share of its weight it carries) in the block ``AHEAD`` wheel radii ahead of its
-centre, as wide as the rim, in the middle half of the bin's depth: soil the wheel is about to
-meet, inside its active box. ``--bed-settle`` settles the bin before the wheel lands
+K0 and the share of the weight above it that it carries, below the top of the soil over the
+block plus d0 / 2) in the block ``AHEAD`` wheel radii ahead of its centre, as wide as the rim,
+in the middle half of the bin's depth: soil the wheel is about to meet, inside its active
+box. ``--bed-settle`` settles the bin before the wheel lands
 (``wheel_drawbar.simulate``). Writes ``<out>/<name>.json`` (bins, parts, profile, bed ahead,
 the case's record) and a figure of every JSON in ``<out>`` (``--figure``, default
 ``<out>/rim_stress.png``). docs/traction.md §4 quotes them.
@@ -134,14 +135,15 @@ def main() -> None:
         positions = terrain.positions()
         profiles.append(surface_profile(positions, centre, 0.5 * width, edges))
         d = positions - centre
-        block = (
+        footprint = (
             (d[:, 0] >= AHEAD[0] * wheel_tests.WHEEL_RADIUS)
             & (d[:, 0] <= AHEAD[1] * wheel_tests.WHEEL_RADIUS)
             & (np.abs(d[:, 1]) <= 0.5 * width)
-            & (np.abs(positions[:, 2] - 0.5 * depth) <= 0.25 * depth)
         )
+        block = footprint & (np.abs(positions[:, 2] - 0.5 * depth) <= 0.25 * depth)
+        top = float(positions[footprint, 2].max()) + 0.5 * args.spacing
         state = settling.at_rest_state(
-            positions, terrain.stress(), block, args.spacing, terrain.soil.rho
+            positions, terrain.stress(), block, args.spacing, terrain.soil.rho, top
         )
         ahead.append(state)
         parts_now = rim_components(markers, forces)

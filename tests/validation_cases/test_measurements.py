@@ -148,6 +148,14 @@ def test_the_at_rest_state_of_a_lithostatic_bed_with_a_known_ratio() -> None:
     assert state["k0"] == pytest.approx(ratio, rel=1e-12)
     assert state["sigma_zz_over_weight"] == pytest.approx(1.0, rel=1e-12)
     assert state["particles"] == int(region.sum())
+    # a heap elsewhere on the bed does not move a surface given over the region
+    heaped = np.vstack([positions, [[1.0, 0.0, 0.5]]])
+    pile = np.concatenate([stress, np.zeros((1, 3, 3))])
+    inside = np.append(region, False)
+    top = z.max() + 0.5 * spacing
+    given = settling.at_rest_state(heaped, pile, inside, spacing, rho, surface=top)
+    assert given["sigma_zz_over_weight"] == pytest.approx(1.0, rel=1e-12)
+    assert settling.at_rest_state(heaped, pile, inside, spacing, rho)["sigma_zz_over_weight"] < 0.5
 
 
 def test_the_middle_strain_is_the_slope_of_the_displacement() -> None:
