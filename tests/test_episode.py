@@ -471,7 +471,7 @@ def test_the_rigs_bin_settles_into_its_weight_before_the_wheel_lands_when_asked(
         overrides={"length": 0.8},
         on_sample=first_sample,
         bed_settle_s=settle_s,
-        bed_settle_damping=1500.0,
+        bed_settle_damping=1500.0 if settle_s else 0.0,
     )
     assert result.status == "ok"
     if settle_s:
@@ -480,3 +480,10 @@ def test_the_rigs_bin_settles_into_its_weight_before_the_wheel_lands_when_asked(
     else:
         assert carried[0] == 0.0
         assert "bed_settle" not in result.extra
+
+
+def test_a_bed_settle_damping_without_a_settle_is_refused():
+    from rover_terrain_env.episode.rig import run_single_wheel
+
+    with pytest.raises(ParameterError, match=r"bed_settle_damping=100\.0"):
+        run_single_wheel(RESOLVED_AT_4CM, spacing=SPACING, bed_settle_damping=100.0)

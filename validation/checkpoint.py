@@ -11,17 +11,27 @@ Every save ends by restoring the terrain from the state it has just written. Res
 makes the solver rebuild its neighbour lists at the next step, so the physics is untouched;
 but the run then goes on exactly as a resumed one does, and a press killed and resumed gives
 the trace of the same press run through, to every bit. With the default lists, rebuilt at
-every step, a press with saves is the press without them, to every bit; with lists reused
-over several steps (``SPHSettings.rebuild_interval`` > 1) the saves move the rebuilds, which
-moves the trace by rounding.
+every step, and the default fixed time step, a press with saves is the press without them,
+to every bit. With lists reused over several steps (``SPHSettings.rebuild_interval`` > 1)
+the saves move the rebuilds, and with a variable time step a restore resets the step to the
+fixed one; either moves the trace by rounding.
+
+The file records the set-up it was made with: the bed's (soil, numerics, spacing, box, body,
+settle) and the press's (start height, speed, duration, force limit). A rerun whose set-up
+differs is refused, not resumed onto a stale state; a change of the code between the kill and
+the rerun is not detected.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -59,6 +69,7 @@ class PressCheckpoint:
     Attributes:
         surface: the settled bed's surface [m], once settled or resumed (NaN before).
         resumed_at: terrain time of the state a rerun resumed from [s] (None: not resumed).
+        earlier_wall_s: wall time the earlier runs had spent up to the resumed save [s].
     """
 
     def __init__(self, path: Path, label: str, interval_s: float = 0.05) -> None:
@@ -67,21 +78,24 @@ class PressCheckpoint:
         self.interval_s = check_range("interval_s", interval_s, 0.0, 1e3, lo_open=True, unit="s")
         self.surface = math.nan
         self.resumed_at: float | None = None
+        self.earlier_wall_s = 0.0
+        self._started = time.perf_counter()
+        self._bed_setup = self._press_setup = ""
         self._trace: PressTrace | None = None
         self._last_save = math.nan
 
-    def resume(self, terrain: CRMTerrain) -> bool:
+    def resume(self, terrain: CRMTerrain, bed_setup: Mapping[str, Any]) -> bool:
         """Put ``terrain`` (built as the saved run was, not yet stepped) back to the saved
-        state; False, with nothing changed, when there is no file yet."""
+        state; False, with nothing changed, when there is no file yet. ``bed_setup`` is the
+        bed's set-up (JSON-able); a file made with another label or set-up is refused."""
         if not self.path.is_file():
             return False
+        self._bed_setup = _canonical(bed_setup)
         with np.load(self.path) as saved:
-            label = str(saved["label"])
-            if label != self.label:
-                raise ParameterError(
-                    f"checkpoint {self.path} holds {label!r}; allowed: {self.label!r} "
-                    "(delete the file to start this run afresh)"
-                )
+            self._refuse_unless("label", str(saved["label"]), self.label)
+            self._refuse_unless("bed set-up", str(saved["bed_setup"]), self._bed_setup)
+            self._press_setup = str(saved["press_setup"])
+            self.earlier_wall_s = float(saved["wall_s"])
             state = TerrainState(
                 time=float(saved["time"]),
                 steps=int(saved["steps"]),
@@ -96,16 +110,22 @@ class PressCheckpoint:
         self._last_save = self.resumed_at = state.time
         return True
 
-    def settled(self, terrain: CRMTerrain, surface: float) -> None:
-        """Save the settled bed, whose surface lies at ``surface`` [m], before the press."""
+    def settled(self, terrain: CRMTerrain, surface: float, bed_setup: Mapping[str, Any]) -> None:
+        """Save the settled bed, whose surface lies at ``surface`` [m] and which was made with
+        ``bed_setup``, before the press."""
         self.surface = surface
+        self._bed_setup = _canonical(bed_setup)
         self._write(terrain, PressTrace(math.nan, np.zeros(0), np.zeros(0)))
 
-    def trace(self, now: float) -> PressTrace:
-        """The saved part of the press, or an empty one starting at ``now`` [s]."""
+    def trace(self, now: float, press_setup: Mapping[str, Any]) -> PressTrace:
+        """The saved part of the press made with ``press_setup`` (JSON-able), or an empty one
+        starting at ``now`` [s]; a saved part made with another set-up is refused."""
+        setup = _canonical(press_setup)
         if self._trace is None:
+            self._press_setup = setup
             self._last_save = now
             return PressTrace(now, np.zeros(0), np.zeros(0))
+        self._refuse_unless("press set-up", self._press_setup, setup)
         return self._trace
 
     def save_if_due(
@@ -116,18 +136,37 @@ class PressCheckpoint:
             self._write(terrain, PressTrace(start_time, np.array(heights), np.array(forces)))
 
     def clear(self) -> None:
-        """Delete the file (once the run's result is journaled)."""
+        """Delete the file, a partial one and, once empty, its folder (when the run's result
+        is journaled)."""
         self.path.unlink(missing_ok=True)
+        self._partial.unlink(missing_ok=True)
+        if self.path.parent.is_dir() and not any(self.path.parent.iterdir()):
+            self.path.parent.rmdir()
+
+    @property
+    def _partial(self) -> Path:
+        """Where a save is written before it replaces the file."""
+        return self.path.with_name(self.path.name + ".partial")
+
+    def _refuse_unless(self, what: str, saved: str, wanted: str) -> None:
+        if saved != wanted:
+            raise ParameterError(
+                f"checkpoint {self.path} holds {what} {saved!r}; allowed: {wanted!r} "
+                "(delete the file to start this run afresh)"
+            )
 
     def _write(self, terrain: CRMTerrain, trace: PressTrace) -> None:
         """Write the file atomically, then restore ``terrain`` from what was written."""
         state = terrain.snapshot()
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        partial = self.path.with_name(self.path.name + ".partial")
+        partial = self._partial
         with partial.open("wb") as stream:
             np.savez(
                 stream,
                 label=np.array(self.label),
+                bed_setup=np.array(self._bed_setup),
+                press_setup=np.array(self._press_setup),
+                wall_s=np.array(self.earlier_wall_s + time.perf_counter() - self._started),
                 time=np.array(state.time),
                 steps=np.array(state.steps),
                 escaped=np.array(state.escaped),
@@ -140,3 +179,8 @@ class PressCheckpoint:
         os.replace(partial, self.path)
         terrain.restore(state)
         self._last_save = state.time
+
+
+def _canonical(setup: Mapping[str, Any]) -> str:
+    """``setup`` as JSON with sorted keys, the form in which set-ups are compared."""
+    return json.dumps(setup, sort_keys=True)

@@ -119,18 +119,25 @@ def checkpoint_path(journal: Path, key: str) -> Path:
 
 
 def run_case_plan(plan: str, journal: Path, figures: Path) -> None:
-    """Run every not yet journaled case of ``plan``; the record is the case's result, with
-    ``resumed_at_s`` (the simulated time it resumed from) when a rerun resumed it."""
+    """Run every not yet journaled case of ``plan``; the record is the case's result. When a
+    rerun resumed it, the record adds ``resumed_at_s`` (the simulated time it resumed from)
+    and ``wall_s_before_resume`` (the earlier runs' wall time up to that save)."""
     done = finished_keys(journal)
     for name, spacing, options in CASE_PLANS[plan]:
         key = "/".join(["case", name, f"d0={spacing:g}", *options.values()])
-        if key in done:
-            continue
         case = CASES[name]
         checkpoint = PressCheckpoint(checkpoint_path(journal, key), key)
+        if key in done:
+            checkpoint.clear()  # left by a kill between the record and its deletion
+            continue
         saving = {"checkpoint": checkpoint} if case.resumable else {}
         result = case.runner()(spacing, figures, False, **options, **saving)
-        resumed = {} if checkpoint.resumed_at is None else {"resumed_at_s": checkpoint.resumed_at}
+        resumed = {}
+        if checkpoint.resumed_at is not None:
+            resumed = {
+                "resumed_at_s": checkpoint.resumed_at,
+                "wall_s_before_resume": checkpoint.earlier_wall_s,
+            }
         append_record(journal, {"key": key, **result.to_dict(), **resumed})
         checkpoint.clear()
         print(key, "pass" if result.passed else "FAIL")

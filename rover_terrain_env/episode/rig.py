@@ -22,7 +22,7 @@ from rover_terrain_env.progress import progress_bar
 from rover_terrain_env.results import EpisodeResult, arch_name
 from rover_terrain_env.scenarios import get_scenario
 from rover_terrain_env.scenarios.single_wheel import SingleWheelParams
-from rover_terrain_env.validation import check_range
+from rover_terrain_env.validation import ParameterError, check_range
 
 if TYPE_CHECKING:
     from rover_terrain_env.terrain import CRMTerrain, SPHSettings
@@ -157,6 +157,11 @@ def run_single_wheel(
     started = wallclock.perf_counter()
     check_range("bed_settle_s", bed_settle_s, 0.0, 60.0, unit="s")
     check_range("bed_settle_damping", bed_settle_damping, 0.0, 1e6, unit="1/s")
+    if bed_settle_damping > 0.0 and bed_settle_s == 0.0:
+        raise ParameterError(
+            f"bed_settle_damping={bed_settle_damping!r} 1/s without a settle; allowed: 0 when "
+            "bed_settle_s = 0"
+        )
     spacing = resolve_spacing(spacing)
     values = dict(overrides or {})
     if max_time is not None:

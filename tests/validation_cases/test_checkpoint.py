@@ -32,32 +32,32 @@ def block() -> np.ndarray:
 
 
 def press(
-    checkpoint: PressCheckpoint | None, lists: str = "rebuilt", kill_after: int | None = None
+    checkpoint: PressCheckpoint | None,
+    lists: str = "rebuilt",
+    kill_after: int | None = None,
+    speed: float = SPEED,
+    settle_damping: float = 20.0,
 ):
     """Settle (or resume) the bed and press the block with the neighbour lists ``lists``;
-    raise KilledError after ``kill_after`` steps of this call. Returns the heights, the forces and
-    the number of observed steps."""
+    the terrain's step raises KilledError after ``kill_after`` steps of this call. Returns
+    the heights, the forces and the number of press steps this call took."""
     settings = LISTS[lists]
-    bed = settled_bed(Soil(), SPACING, BED, block(), 0.05, 20.0, settings, checkpoint)
-    observed = []
+    bed = settled_bed(Soil(), SPACING, BED, block(), 0.05, settle_damping, settings, checkpoint)
+    steps = []
+    step = bed.terrain.step
 
-    def observe(terrain, origin) -> None:
-        observed.append(origin[2])
-        if kill_after is not None and len(observed) == kill_after:
+    def counted_step() -> None:
+        step()
+        steps.append(1)
+        if len(steps) == kill_after:
             raise KilledError
 
+    bed.terrain.step = counted_step  # counts (and kills) the press's steps only
     start_z = bed.surface + 0.5 * SPACING  # the soil meets the base d0 / 2 below it
     heights, forces = press_down(
-        bed.terrain,
-        bed.body,
-        bed.centre_xy,
-        start_z,
-        SPEED,
-        DURATION,
-        observe=observe,
-        checkpoint=checkpoint,
+        bed.terrain, bed.body, bed.centre_xy, start_z, speed, DURATION, checkpoint=checkpoint
     )
-    return heights, forces, len(observed)
+    return heights, forces, len(steps)
 
 
 @pytest.fixture(scope="module", params=sorted(LISTS))
@@ -72,10 +72,10 @@ def run_through(request, tmp_path_factory) -> tuple[str, np.ndarray, np.ndarray]
 def test_a_killed_press_resumes_to_the_trace_of_one_run_through(
     run_through, tmp_path: Path, kill_after: int
 ) -> None:
-    """KilledError before its first save in the press (resumed from the settled bed) or after two
+    """Killed before its first save in the press (resumed from the settled bed) or after two
     saves, the press resumed from its file gives the uninterrupted trace to every bit, also
-    when the lists are reused across steps, and the resumed run observes only the steps
-    after the last save."""
+    when the lists are reused across steps; the resumed run steps only from the last save,
+    and knows the wall time spent before it."""
     lists, *run_through = run_through
     path = tmp_path / "press.npz"
     with pytest.raises(KilledError):
@@ -84,11 +84,12 @@ def test_a_killed_press_resumes_to_the_trace_of_one_run_through(
         done = len(saved["heights"])
     assert (done > 0) == (kill_after > INTERVAL / DURATION * len(run_through[0]))
     resumed = PressCheckpoint(path, "press", INTERVAL)
-    heights, forces, observed = press(resumed, lists)
+    heights, forces, stepped = press(resumed, lists)
     np.testing.assert_array_equal(heights, run_through[0])
     np.testing.assert_array_equal(forces, run_through[1])
     assert resumed.resumed_at is not None
-    assert observed == len(heights) - done
+    assert stepped == len(heights) - done
+    assert resumed.earlier_wall_s > 0.0
     assert float(np.max(run_through[1])) > 1.0  # the block did press the soil [N]
     assert not path.with_name(path.name + ".partial").exists()
 
@@ -102,12 +103,45 @@ def test_with_lists_rebuilt_every_step_saves_leave_the_trace_as_it_is(tmp_path: 
     np.testing.assert_array_equal(plain_forces, forces)
 
 
-def test_a_checkpoint_of_another_run_is_refused(tmp_path: Path) -> None:
+def test_a_checkpoint_of_another_run_or_set_up_is_refused(tmp_path: Path) -> None:
+    """Killed after two saves; resumed under another label, with another settle or at
+    another speed, the run is refused with the file named, not continued from a stale
+    state."""
     path = tmp_path / "press.npz"
     with pytest.raises(KilledError):
-        press(PressCheckpoint(path, "press", INTERVAL), kill_after=1)
-    with pytest.raises(ParameterError, match=r"press\.npz holds 'press'; allowed: 'other'"):
+        press(PressCheckpoint(path, "press", INTERVAL), kill_after=120)
+    with pytest.raises(ParameterError, match=r"press\.npz holds label 'press'; allowed: 'other'"):
         press(PressCheckpoint(path, "other", INTERVAL))
+    with pytest.raises(ParameterError, match="holds bed set-up"):
+        press(PressCheckpoint(path, "press", INTERVAL), settle_damping=40.0)
+    with pytest.raises(ParameterError, match="holds press set-up"):
+        press(PressCheckpoint(path, "press", INTERVAL), speed=2 * SPEED)
+
+
+def test_an_observed_press_cannot_be_saved(tmp_path: Path) -> None:
+    """An observer's own state would not survive a resume."""
+    bed = settled_bed(Soil(), SPACING, BED, block(), 0.05, 20.0)
+    with pytest.raises(ParameterError, match="observe and checkpoint"):
+        press_down(
+            bed.terrain,
+            bed.body,
+            bed.centre_xy,
+            bed.surface,
+            SPEED,
+            DURATION,
+            observe=lambda terrain, origin: None,
+            checkpoint=PressCheckpoint(tmp_path / "press.npz", "press", INTERVAL),
+        )
+
+
+def test_clearing_removes_the_file_and_its_emptied_folder(tmp_path: Path) -> None:
+    folder = tmp_path / "journal.jsonl.checkpoints"
+    checkpoint = PressCheckpoint(folder / "press.npz", "press", INTERVAL)
+    with pytest.raises(KilledError):
+        press(checkpoint, kill_after=1)
+    assert (folder / "press.npz").is_file()
+    checkpoint.clear()
+    assert not folder.exists()
 
 
 def test_the_save_interval_must_be_positive(tmp_path: Path) -> None:

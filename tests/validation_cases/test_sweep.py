@@ -85,3 +85,16 @@ def test_a_resumable_case_gets_a_checkpoint_beside_the_journal_deleted_once_jour
     (record,) = read_journal(journal)
     assert record["key"] == key
     assert record.get("resumed_at_s") == resumed_at
+
+
+def test_a_checkpoint_left_beside_a_journaled_case_is_deleted(fake_case, tmp_path) -> None:
+    """A kill between the record and the checkpoint's deletion leaves the file; the next
+    sweep skips the case and deletes it."""
+    journal = tmp_path / "journal.jsonl"
+    sweep.run_case_plan("wheel-2cm", journal, tmp_path)
+    left = sweep.checkpoint_path(journal, "case/wheel-drawbar/d0=0.02")
+    left.parent.mkdir(parents=True)
+    left.write_bytes(b"saved press")
+    sweep.run_case_plan("wheel-2cm", journal, tmp_path)
+    assert fake_case == [(0.02, {})]
+    assert not left.parent.exists()

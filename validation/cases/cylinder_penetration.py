@@ -35,7 +35,13 @@ import numpy as np
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
 from rover_terrain_env.validation import check_choice
 from validation.cases import cylinder_tests as tests
-from validation.cases.pressing import centred_ticks, mean_over, press_from_contact, settled_bed
+from validation.cases.pressing import (
+    centred_ticks,
+    check_saveable,
+    mean_over,
+    press_from_contact,
+    settled_bed,
+)
 from validation.cases.settling import LIGHT_DAMPING, settle_damping
 from validation.checkpoint import PressCheckpoint
 from validation.figures import save
@@ -110,6 +116,7 @@ def press(
         cylinder's area [N], 1-D arrays with one entry per step; ``marker_area``: the
         base's cross-section [m^2].
     """
+    check_saveable(observe, checkpoint)
     markers = rod_markers(tests.DIAMETER, ROD_LENGTH, spacing)
     bed = settled_bed(
         soil, spacing, (BED, BED, DEPTH), markers, SETTLE_S, settle_damping, settings, checkpoint

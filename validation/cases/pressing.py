@@ -11,6 +11,7 @@ the settle and the press save their progress and a rerun resumes from it.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from rover_terrain_env.progress import progress_bar
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
+from rover_terrain_env.validation import ParameterError
 from validation.checkpoint import PressCheckpoint
 
 PARKING_HEIGHT = 0.3  # height of the body's origin above the bed while it settles [m]
@@ -73,18 +75,26 @@ def settled_bed(
     """
     length, width, depth = bed
     terrain = CRMTerrain(soil=soil, spacing=spacing, settings=settings, arch="auto")
+    setup = {
+        "soil": soil.to_dict(),
+        "numerics": terrain.settings.to_dict(),
+        "spacing": spacing,
+        "bed": list(bed),
+        "body": hashlib.sha256(np.asarray(markers, dtype=np.float64).tobytes()).hexdigest(),
+        "settle": [settle_s, damping],
+    }
     terrain.add_soil_box((0.0, 0.0, 0.0), (length, width, depth))
     terrain.add_container((0.0, 0.0, 0.0), (length, width, depth + 2 * spacing))
     body = terrain.add_body(markers)
     centre = (0.5 * length, 0.5 * width)
     parked = (*centre, depth + PARKING_HEIGHT)
     terrain.set_body_state(body, parked, (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
-    if checkpoint is not None and checkpoint.resume(terrain):
+    if checkpoint is not None and checkpoint.resume(terrain, setup):
         return SettledBed(terrain, body, centre, checkpoint.surface)
     terrain.settle(settle_s, damping=damping)
     surface = float(terrain.positions()[:, 2].max()) + 0.5 * spacing
     if checkpoint is not None:
-        checkpoint.settled(terrain, surface)
+        checkpoint.settled(terrain, surface, setup)
     return SettledBed(terrain, body, centre, surface)
 
 
@@ -127,6 +137,17 @@ def press_from_contact(
     return bed.surface - (heights - 0.5 * spacing), forces
 
 
+def check_saveable(
+    observe: Callable[[CRMTerrain, tuple[float, float, float]], None] | None,
+    checkpoint: PressCheckpoint | None,
+) -> None:
+    """ParameterError when a press is both observed and saved: a save keeps the terrain and
+    the trace, not the observer's own state, so a resumed observer would miss the steps
+    before the save."""
+    if observe is not None and checkpoint is not None:
+        raise ParameterError("press: observe and checkpoint cannot be given together")
+
+
 def mean_over(s: np.ndarray, values: np.ndarray, low: float, high: float) -> float:
     """Mean of ``values`` where the penetration ``s`` lies in [low, high] [m] (NaN if none);
     ``s`` and ``values`` are 1-D arrays of equal length."""
@@ -159,19 +180,21 @@ def press_down(
         max_force: stop once the vertical soil force reaches this [N].
         progress: show a tqdm bar of the simulated time.
         observe: called after every step with the terrain and the origin (x, y, z) that step
-            moved the body to [m], for diagnostics that read the soil's state as it sinks;
-            a resumed press calls it only for the steps after the last save.
+            moved the body to [m], for diagnostics that read the soil's state as it sinks.
         checkpoint: saves the press every ``checkpoint.interval_s`` and, when the terrain
-            was resumed from it, goes on from its saved trace (None: no saves).
+            was resumed from it, goes on from its saved trace (None: no saves). Not with
+            ``observe`` (:func:`check_saveable`).
 
     Returns:
         The origin's height [m] and the soil's vertical force on the body [N] (positive up)
         after each step, two arrays of equal length.
     """
+    check_saveable(observe, checkpoint)
     if checkpoint is None:
         start, heights, forces = terrain.time, [], []
     else:
-        done = checkpoint.trace(terrain.time)
+        setup = {"start_z": start_z, "speed": speed, "duration": duration, "max_force": max_force}
+        done = checkpoint.trace(terrain.time, setup)
         start, heights, forces = done.start_time, done.heights.tolist(), done.forces.tolist()
     x, y = centre_xy
     with progress_bar(duration, progress) as bar:
