@@ -31,6 +31,7 @@ import numpy as np
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
 from validation.cases import at_rest
 from validation.cases.settling import GRAVITY, quasi_static_damping
+from validation.figures import save
 
 CHUNK_S = 0.005  # settle time between records [s]
 ON_CONE = 0.99  # a particle is on the cone when sqrt(J2) >= this times mu_s p [-]
@@ -169,10 +170,7 @@ def figure(runs: dict[str, dict[str, Any]], path: Path) -> None:
         axis.grid(alpha=0.3)
     axes[1].legend(fontsize=7)
     fig.suptitle("the K0 bed's middle through its settle", fontsize=10)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main() -> None:
