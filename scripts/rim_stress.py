@@ -22,7 +22,8 @@ in the middle half of the bin's depth: soil the wheel is about to meet, inside i
 box. ``--bed-settle`` settles the bin before the wheel lands
 (``wheel_drawbar.simulate``). Writes ``<out>/<name>.json`` (bins, parts, profile, bed ahead,
 the case's record) and a figure of every JSON in ``<out>`` (``--figure``, default
-``<out>/rim_stress.png``). docs/traction.md §4 quotes them.
+``<out>/rim_stress.png``; ``--replot`` only redraws it). docs/traction.md §4 and §5 quote
+them.
 
 Usage::
 
@@ -85,7 +86,7 @@ def rim_components(x: np.ndarray, forces: np.ndarray) -> dict[str, np.ndarray]:
 def main() -> None:
     """Run one drive, average the rim's stress over the steady window, write JSON and PNG."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--name", required=True, help="name of this run's JSON")
+    parser.add_argument("--name", help="name of this run's JSON (required unless --replot)")
     slips = sorted(p.slip for p in wheel_tests.measured_points("smooth"))
     parser.add_argument("--slip", type=float, default=0.0, choices=slips, help="measured slip")
     parser.add_argument("--spacing", type=float, default=0.02, help="particle spacing [m]")
@@ -110,7 +111,16 @@ def main() -> None:
     )
     parser.add_argument("--out", default="out/rim_stress", help="output folder")
     parser.add_argument("--figure", default=None, help="figure path (default <out>/rim_stress.png)")
+    parser.add_argument(
+        "--replot", action="store_true", help="only redraw the figure from the JSONs in --out"
+    )
     args = parser.parse_args()
+    figure_path = Path(args.figure) if args.figure else Path(args.out) / "rim_stress.png"
+    if args.replot:
+        figure(Path(args.out), figure_path)
+        return
+    if not args.name:
+        parser.error("--name is required unless --replot")
     if not args.travel_speed > 0.0:
         parser.error(f"--travel-speed={args.travel_speed!r} must be > 0 [m/s]")
     out = Path(args.out)
@@ -206,7 +216,7 @@ def main() -> None:
         f"bed ahead K0 {result['bed_ahead']['k0']:.3f}, "
         f"sigma_zz / weight {result['bed_ahead']['sigma_zz_over_weight']:.3f}"
     )
-    figure(out, Path(args.figure) if args.figure else out / "rim_stress.png")
+    figure(out, figure_path)
 
 
 def figure(out: Path, path: Path) -> None:

@@ -152,7 +152,7 @@ def run_single_wheel(
     ``resolution_warning`` (docs/scenarios.md §9.1).
     """
     from rover_terrain_env.terrain import CRMTerrain, TerrainDivergenceError
-    from rover_terrain_env.vehicle import wheel_markers
+    from rover_terrain_env.vehicle import wheel_markers, wheel_velocity_points
 
     started = wallclock.perf_counter()
     check_range("bed_settle_s", bed_settle_s, 0.0, 60.0, unit="s")
@@ -182,7 +182,7 @@ def run_single_wheel(
     terrain.add_container(
         lo=(0.0, -half, 0.0), hi=(params.length, half, params.depth + params.wall_height)
     )
-    body = terrain.add_body(wheel_markers(wheel, spacing))
+    body = terrain.add_body(wheel_markers(wheel, spacing), wheel_velocity_points(wheel, spacing))
     size = params.active_domain_m
     terrain.set_active_domain(size=(size, size, size) if size else None, delay=0.0)
     if bed_settle_s > 0.0:

@@ -282,7 +282,7 @@ class RoverEpisode:
 
     def _build_terrain(self, wheel: WheelDesign) -> None:
         from rover_terrain_env.terrain import CRMTerrain
-        from rover_terrain_env.vehicle import wheel_markers
+        from rover_terrain_env.vehicle import wheel_markers, wheel_velocity_points
         from rover_terrain_env.vehicle.rover import MAX_TIMESTEP_S
 
         settings = self.sph_settings or rover_sph_settings()
@@ -302,7 +302,8 @@ class RoverEpisode:
         if substeps > self.coupling.vehicle_substeps:
             self.coupling = dataclasses.replace(self.coupling, vehicle_substeps=substeps)
         markers = wheel_markers(wheel, self.spacing)
-        bodies = [terrain.add_body(markers) for _ in range(4)]
+        points = wheel_velocity_points(wheel, self.spacing)
+        bodies = [terrain.add_body(markers, points) for _ in range(4)]
         size = self.scenario.active_domain_m
         terrain.set_active_domain(size=(size, size, size) if size else None, delay=0.0)
         self.terrain = terrain
@@ -367,13 +368,14 @@ class RoverEpisode:
         if self.terrain is None or self.soil != self._terrain_soil:
             self._build_terrain(wheel)
         else:
-            from rover_terrain_env.vehicle import wheel_markers
+            from rover_terrain_env.vehicle import wheel_markers, wheel_velocity_points
 
             self.terrain.restore(self._snapshot)
             if wheel != self._terrain_wheel:
                 markers = wheel_markers(wheel, self.spacing)
+                points = wheel_velocity_points(wheel, self.spacing)
                 for body in self.coupler.bodies:
-                    self.terrain.set_body_markers(body, markers)
+                    self.terrain.set_body_markers(body, markers, points)
                 self._terrain_wheel = wheel
             if wheel != self.rover.wheel:
                 self._build_rover(wheel)

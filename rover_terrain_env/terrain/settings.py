@@ -28,6 +28,7 @@ FORMULA_ERAS = ("paper", "head")
 BCE_SIGNS = ("adami", "paper")
 BCE_ACCELERATIONS = ("body", "rigid")
 WALL_SLIPS = ("no_slip", "free_slip")
+BODY_VELOCITIES = ("markers", "surface")
 
 #: the switches that differ between the paper-era and current Chrono::CRM formulas, per set
 FORMULA_SETS: dict[str, dict[str, str]] = {
@@ -95,6 +96,12 @@ class SPHSettings:
             velocity relative to the marker's rigid motion: "no_slip" (default, as Chrono and
             the paper's code) shears the soil against the surface with its full internal
             friction; "free_slip" leaves the surface frictionless (docs/terrain.md §8.3).
+        body_velocity: where a body marker's prescribed rigid velocity is taken: "markers"
+            (default, as Chrono and the paper's code) at the marker itself, "surface" at the
+            velocity point its body gave (``CRMTerrain.add_body``; a wheel's rim markers give
+            the point of the surface the soil meets, d0/2 beyond the outer layer, so that a
+            spinning rim shears the soil with the surface speed of the radius it presses
+            with; docs/terrain.md §8.2). Not part of a formula set.
         density_reset: reset the density to rho after every stress update (both RK2
             stages), as Chrono does for mu(I) (docs/terrain.md §4.1): the density stays
             uniform and the pair sums use constants. False integrates the continuity
@@ -153,6 +160,7 @@ class SPHSettings:
     bce_acceleration: str = "body"
     wall_slip: str = "no_slip"
     body_slip: str = "no_slip"
+    body_velocity: str = "markers"
     density_reset: bool = True
     cfl_factor: float = 0.4
     time_step: float | None = None
@@ -189,6 +197,7 @@ class SPHSettings:
         check_choice("settings.bce_acceleration", self.bce_acceleration, BCE_ACCELERATIONS)
         check_choice("settings.wall_slip", self.wall_slip, WALL_SLIPS)
         check_choice("settings.body_slip", self.body_slip, WALL_SLIPS)
+        check_choice("settings.body_velocity", self.body_velocity, BODY_VELOCITIES)
         check_range("settings.cfl_factor", self.cfl_factor, 0.0, 1.0, lo_open=True)
         if self.time_step is not None:
             check_range("settings.time_step", self.time_step, 0.0, 1.0, lo_open=True, unit="s")

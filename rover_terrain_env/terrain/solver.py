@@ -145,6 +145,7 @@ class CRMTerrain:
         self._pending_soil: list[np.ndarray] = []
         self._wall_lattice = np.zeros((0, 3), np.int64)
         self._body_markers: list[np.ndarray] = []
+        self._body_velocity_points: list[np.ndarray] = []
         self._body_host = np.zeros((0, BODY_STATE_WIDTH), np.float32)
         self._poses_at_rebuild = np.zeros((0, 7))  # body pos + quat at the last rebuild
         self._marker_radius = np.zeros(0)  # farthest marker from each body origin [m]
@@ -205,25 +206,42 @@ class CRMTerrain:
         self._wall_lattice = builders.unique_rows(np.concatenate([self._wall_lattice, idx]))
         self._dirty = True
 
-    def add_body(self, markers: np.ndarray) -> int:
+    def add_body(self, markers: np.ndarray, velocity_points: np.ndarray | None = None) -> int:
         """Register a rigid body by its ``m x 3`` marker positions in the body frame [m].
 
         The body starts at the origin with identity orientation and zero velocity; call
         :meth:`set_body_state` before stepping. Markers should lie on (about) the terrain
         spacing, in >= 3 layers: each carries the soil particle mass in the SPH sums, so a
-        denser cloud pushes harder (docs/terrain.md §8.1). Returns the body id.
+        denser cloud pushes harder (docs/terrain.md §8.1). ``velocity_points`` (``m x 3``,
+        body frame [m]) are the points whose rigid velocity each marker prescribes to the
+        soil in the no-slip extrapolation when ``settings.body_velocity`` is "surface"; None
+        takes the markers themselves (docs/terrain.md §8.2). Returns the body id.
         """
-        self._body_markers.append(builders.check_markers(markers))
+        checked = builders.check_markers(markers)
+        self._body_markers.append(checked)
+        self._body_velocity_points.append(self._velocity_points(checked, velocity_points))
         row = np.zeros((1, BODY_STATE_WIDTH), np.float32)
         row[0, 3] = 1.0
         self._body_host = np.concatenate([self._body_host, row])
         self._dirty = True
         return len(self._body_markers) - 1
 
-    def set_body_markers(self, body: int, markers: np.ndarray) -> None:
-        """Replace the markers (``m x 3``, body frame [m]) of ``body`` (e.g. a new wheel)."""
-        self._body_markers[self._check_body(body)] = builders.check_markers(markers)
+    def set_body_markers(
+        self, body: int, markers: np.ndarray, velocity_points: np.ndarray | None = None
+    ) -> None:
+        """Replace the markers (``m x 3``, body frame [m]) of ``body`` (e.g. a new wheel) and
+        their velocity points (:meth:`add_body`)."""
+        b = self._check_body(body)
+        checked = builders.check_markers(markers)
+        self._body_markers[b] = checked
+        self._body_velocity_points[b] = self._velocity_points(checked, velocity_points)
         self._dirty = True
+
+    @staticmethod
+    def _velocity_points(markers: np.ndarray, points: np.ndarray | None) -> np.ndarray:
+        if points is None:
+            return markers
+        return builders.check_markers(points, "velocity_points", len(markers))
 
     def _check_body(self, body: int) -> int:
         return check_int_range("body", body, 0, len(self._body_markers) - 1)
@@ -275,6 +293,7 @@ class CRMTerrain:
             builders.to_positions(new, self.spacing),
             builders.to_positions(walls, self.spacing),
             marker_list,
+            self._body_velocity_points if self.settings.body_velocity == "surface" else marker_list,
             self.soil.rho,
         )
         n_markers = len(host["local"])
@@ -288,6 +307,7 @@ class CRMTerrain:
         markers = MarkerArrays(n_markers)
         if n_markers:
             markers.local.from_numpy(host["local"])
+            markers.kin.from_numpy(host["kin"])
             markers.body.from_numpy(host["body"])
         x = host["x"]
         fixed = x[: n_soil + len(walls)]
@@ -419,6 +439,7 @@ class CRMTerrain:
             store = self._store
             place_markers(
                 self._markers.local,
+                self._markers.kin,
                 self._markers.body,
                 self._markers.m,
                 self._body_dev,

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from rover_terrain_env.vehicle.art_car import RoverParams
 from rover_terrain_env.vehicle.inertia import WheelInertia
-from rover_terrain_env.vehicle.markers import wheel_markers
+from rover_terrain_env.vehicle.markers import wheel_markers, wheel_velocity_points
 from rover_terrain_env.vehicle.mjcf import WHEEL_ORDER
 from rover_terrain_env.vehicle.wheel import (
     DESIGN_KEYS,
@@ -42,6 +42,7 @@ __all__ = [
     "WheelInertia",
     "wheel_markers",
     "wheel_mesh",
+    "wheel_velocity_points",
 ]
 
 

@@ -104,3 +104,30 @@ def wheel_markers(wheel: WheelDesign, spacing: float) -> np.ndarray:
         z = plate[:, 0] * sin_t + plate[:, 1] * cos_t
         parts.append(np.stack([x, plate[:, 2], z], axis=1))
     return np.concatenate(parts, axis=0)
+
+
+def wheel_velocity_points(wheel: WheelDesign, spacing: float) -> np.ndarray:
+    """The points whose rigid velocity the markers of :func:`wheel_markers` prescribe to the
+    soil (``CRMTerrain.add_body``), in the same order and frame (``m x 3`` [m]).
+
+    Soil stops about d0/2 beyond the outer marker layer, so the soil meets the rim on the
+    cylinder r = R + d0/2 and its sides |y| = W/2 + d0/2 (docs/vehicle.md §2.3). A rim marker
+    prescribes the velocity of the nearest point of that surface: on the cylinder (the
+    nearer for the outer layer and most of the shell) it is moved out radially to R + d0/2,
+    on a side it keeps its own velocity (the rotation is about y). Without this a rim marker
+    at depth r below R + d0/2 prescribes the tangential velocity of a wheel that much smaller
+    (docs/terrain.md §8.2). Grouser markers keep their own positions: the soil meets their
+    faces, whose velocity is along the normal and the same at the marker's radius.
+    """
+    points = wheel_markers(wheel, spacing)
+    rim = len(_rim_markers(wheel, spacing))
+    shell = points[:rim]
+    radius = np.hypot(shell[:, 0], shell[:, 2])
+    outer = wheel.rim_radius + 0.5 * spacing
+    to_cylinder = outer - radius
+    to_side = 0.5 * wheel.width + 0.5 * spacing - np.abs(shell[:, 1])
+    on_cylinder = to_cylinder <= to_side + 1e-12
+    scale = np.where(on_cylinder, outer / radius, 1.0)
+    shell[:, 0] *= scale
+    shell[:, 2] *= scale
+    return points

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings
+from rover_terrain_env.terrain.particles.arrays import BODY
 
 SPACING = 0.02  # m
 BED_LO = (0.0, 0.0, 0.0)
@@ -49,3 +52,36 @@ def buried_sphere(
     terrain.set_body_state(body, (0.4, 0.2, 0.16), (1, 0, 0, 0), (0, 0, 0), (0, 0, 0))
     terrain.step()
     return terrain, body
+
+
+def rim_markers(radius: float, spacing: float = SPACING) -> np.ndarray:
+    """Three layers of markers on a cylinder of outer ``radius`` [m] (axis y, width 0.08 m),
+    about ``spacing`` apart, outer layer first."""
+    layers = []
+    for r in (radius, radius - spacing, radius - 2 * spacing):
+        count = round(2 * np.pi * r / spacing)
+        angles = np.arange(count) * 2 * np.pi / count
+        for y in np.arange(-0.04, 0.041, spacing):
+            layers.append(np.stack([r * np.cos(angles), np.full(count, y), r * np.sin(angles)], 1))
+    return np.concatenate(layers)
+
+
+def marker_records_after_a_spin(
+    state: object,
+    settings: SPHSettings,
+    markers: np.ndarray,
+    centre: Sequence[float],
+    omega: float,
+    velocity_points: np.ndarray | None = None,
+) -> np.ndarray:
+    """The pair records (``k x 16``: position, BCE velocity, BCE stress, ...) of the body
+    markers after one step of a body spinning at ``omega`` [rad/s] about +y through
+    ``centre`` [m], put into the default bed restored to ``state``."""
+    terrain = make_bed(settings=settings)
+    body = terrain.add_body(markers, velocity_points)
+    terrain.restore(state)
+    terrain.set_body_state(body, centre, (1, 0, 0, 0), (0, 0, 0), (0, omega, 0))
+    terrain.step()
+    work, n = terrain._work, terrain._n_work
+    records = work.rec.to_numpy()[:n].astype(np.float64)
+    return records[work.typ.to_numpy()[:n] == BODY]

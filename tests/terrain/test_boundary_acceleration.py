@@ -8,42 +8,21 @@ With ``"body"`` (the default) only the body's translation enters, so the spinnin
 bearing on the soil (its pressure still changes as the no-slip rim shears the soil).
 """
 
-import numpy as np
 import pytest
-from terrain_setups import BED_HI, SPACING, make_bed
+from terrain_setups import BED_HI, SPACING, marker_records_after_a_spin, rim_markers
 
 from rover_terrain_env.terrain import SPHSettings
-from rover_terrain_env.terrain.particles.arrays import BODY
 
 RADIUS = 0.08  # m, outer rim
 OMEGA = 40.0  # rad/s
 CENTRE = (0.2, 0.2, BED_HI[2] + RADIUS - 0.02)  # the rim dips 2 cm into the bed
 
 
-def rim_markers() -> np.ndarray:
-    """Three layers of markers on a cylinder (axis y, width 0.1 m), about d0 apart."""
-    layers = []
-    for radius in (RADIUS, RADIUS - SPACING, RADIUS - 2 * SPACING):
-        count = round(2 * np.pi * radius / SPACING)
-        angles = np.arange(count) * 2 * np.pi / count
-        for y in np.arange(-0.04, 0.041, SPACING):
-            layers.append(
-                np.stack([radius * np.cos(angles), np.full(count, y), radius * np.sin(angles)], 1)
-            )
-    return np.concatenate(layers)
-
-
 def bottom_marker_pressure(state, mode: str, omega: float) -> float:
     """Mean extrapolated pressure [Pa] of the markers below the bed surface after one step
     of the rim spinning at ``omega`` [rad/s] about its axle in the settled bed."""
-    terrain = make_bed(settings=SPHSettings(bce_acceleration=mode))
-    body = terrain.add_body(rim_markers())
-    terrain.restore(state)
-    terrain.set_body_state(body, CENTRE, (1, 0, 0, 0), (0, 0, 0), (0, omega, 0))
-    terrain.step()
-    work, n = terrain._work, terrain._n_work
-    records = work.rec.to_numpy()[:n].astype(np.float64)
-    markers = records[work.typ.to_numpy()[:n] == BODY]
+    settings = SPHSettings(bce_acceleration=mode)
+    markers = marker_records_after_a_spin(state, settings, rim_markers(RADIUS), CENTRE, omega)
     below = markers[:, 2] < BED_HI[2] - 0.5 * SPACING
     return float(-markers[below, 6:9].sum(axis=1).mean() / 3.0)
 

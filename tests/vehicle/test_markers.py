@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from rover_terrain_env.validation import ParameterError
-from rover_terrain_env.vehicle import WheelDesign, wheel_markers
+from rover_terrain_env.vehicle import WheelDesign, wheel_markers, wheel_velocity_points
 from rover_terrain_env.vehicle.markers import rim_layer_radii
 
 D0 = 0.005
@@ -110,6 +110,31 @@ def test_coarse_spacing_keeps_three_rim_layers_and_the_grousers() -> None:
     np.testing.assert_allclose(radii, [0.085, 0.065, 0.045])
     markers = wheel_markers(CENTRE, 0.02)
     assert np.sum(_radii(markers) > 0.09) == 8 * 6  # 1 layer x 1 row x 6 axial rows x 8
+
+
+@pytest.mark.parametrize("spacing", [0.02, 0.005])
+def test_velocity_points_lie_on_the_surface_the_soil_meets(spacing: float) -> None:
+    """Each rim marker's velocity point is the nearest point of the surface the soil meets,
+    d0/2 beyond the markers: out radially to R + d0/2 where that cylinder is nearer than the
+    rim's side |y| = W/2 + d0/2 (the whole outer layer), else the marker itself (on a side
+    the rotation about y gives the same velocity). Grouser markers stay where they are."""
+    markers = wheel_markers(CENTRE, spacing)
+    points = wheel_velocity_points(CENTRE, spacing)
+    assert points.shape == markers.shape
+    rim = _radii(markers) < CENTRE.rim_radius + 1e-9
+    np.testing.assert_array_equal(points[~rim], markers[~rim])
+    np.testing.assert_array_equal(points[:, 1], markers[:, 1])
+    azimuth = np.arctan2(markers[:, 2], markers[:, 0])
+    np.testing.assert_allclose(np.arctan2(points[:, 2], points[:, 0]), azimuth, atol=1e-12)
+    surface = CENTRE.rim_radius + 0.5 * spacing
+    to_cylinder = surface - _radii(markers)
+    to_side = 0.5 * CENTRE.width + 0.5 * spacing - np.abs(markers[:, 1])
+    moved = rim & (to_cylinder <= to_side + 1e-12)
+    np.testing.assert_allclose(_radii(points[moved]), surface, rtol=1e-12)
+    np.testing.assert_array_equal(points[rim & ~moved], markers[rim & ~moved])
+    outer = rim & np.isclose(_radii(markers), CENTRE.rim_radius)
+    assert np.all(moved[outer])
+    assert np.any(rim & ~moved)  # the inner layers' end rows face the sides
 
 
 def test_bad_spacing_is_refused() -> None:

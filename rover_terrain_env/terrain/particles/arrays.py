@@ -70,19 +70,22 @@ class StorageArrays:
 class MarkerArrays:
     """Rigid-body markers, ``m`` of them, stored after soil and walls.
 
-    local: ``m x 3`` offsets in the body frame [m]; body: ``m`` body id; vel, acc: ``m x 3``
-    prescribed rigid velocity [m/s] and acceleration [m/s^2] in the world frame.
+    local: ``m x 3`` offsets in the body frame [m]; kin: ``m x 3`` body-frame points [m] whose
+    rigid motion each marker prescribes (its velocity point, the marker itself unless the
+    body's owner gives another); body: ``m`` body id; vel, acc: ``m x 3`` prescribed rigid
+    velocity [m/s] and acceleration [m/s^2] in the world frame.
     """
 
     def __init__(self, m: int) -> None:
         self.m = m
         self.local = _vec(m, 3)
+        self.kin = _vec(m, 3)
         self.body = _scalar(m, ti.i32)
         self.vel = _vec(m, 3)
         self.acc = _vec(m, 3)
 
     def arrays(self) -> dict[str, ti.Ndarray]:
-        return {k: getattr(self, k) for k in ("local", "body", "vel", "acc")}
+        return {k: getattr(self, k) for k in ("local", "kin", "body", "vel", "acc")}
 
 
 class WorkingArrays:

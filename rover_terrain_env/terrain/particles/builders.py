@@ -146,6 +146,7 @@ def assemble(
     new_soil: np.ndarray,
     walls: np.ndarray,
     bodies: list[np.ndarray],
+    velocity_points: list[np.ndarray],
     rho: float,
 ) -> dict[str, np.ndarray]:
     """Host arrays of all particles in storage order ``[old soil | new soil | walls | markers]``.
@@ -154,12 +155,14 @@ def assemble(
         old: state of the soil simulated so far (x, v, sig, rho, typ arrays) or None.
         new_soil: ``k x 3`` positions [m] of soil to add (at rest, zero stress, density rho).
         walls: ``w x 3`` wall marker positions [m]; bodies: per body its ``m_b x 3`` markers in
-            the body frame [m] (their world positions are set from the body pose later).
+            the body frame [m] (their world positions are set from the body pose later);
+        velocity_points: per body the ``m_b x 3`` body-frame points [m] whose rigid motion its
+            markers prescribe (``CRMTerrain.add_body``).
         rho: reference density [kg/m^3].
 
     Returns:
         float32 x, v (``n x 3``), sig (``n x 6``), rho (``n``), int8 typ (``n``), and for the
-        markers float32 local (``m x 3``) and int32 body (``m``).
+        markers float32 local and kin (``m x 3``) and int32 body (``m``).
     """
     n_old = 0 if old is None else len(old["x"])
     n_soil = n_old + len(new_soil)
@@ -179,20 +182,30 @@ def assemble(
             out[name][:n_old] = old[name]
     out["x"][n_old:n_soil] = new_soil
     out["x"][n_soil : n_soil + len(walls)] = walls
-    out["local"] = (
-        np.concatenate(bodies).astype(np.float32) if bodies else np.zeros((0, 3), np.float32)
-    )
+    for name, blocks in (("local", bodies), ("kin", velocity_points)):
+        out[name] = (
+            np.concatenate(blocks).astype(np.float32) if blocks else np.zeros((0, 3), np.float32)
+        )
     out["body"] = np.concatenate(
         [np.full(len(m), b, np.int32) for b, m in enumerate(bodies)] or [np.zeros(0, np.int32)]
     )
     return out
 
 
-def check_markers(markers: np.ndarray) -> np.ndarray:
-    """Marker positions as a float64 ``m x 3`` array (m >= 1, finite), else ParameterError."""
+def check_markers(
+    markers: np.ndarray, name: str = "markers", count: int | None = None
+) -> np.ndarray:
+    """Body-frame points ``name`` as a float64 ``m x 3`` array (m >= 1, finite, and m =
+    ``count`` when given), else ParameterError."""
     array = np.asarray(markers, dtype=np.float64)
-    if array.ndim != 2 or array.shape[1] != 3 or len(array) == 0:
-        raise ParameterError(f"markers have shape {array.shape}; allowed: (m, 3), m >= 1")
+    rows = "m >= 1" if count is None else f"m = {count}"
+    if (
+        array.ndim != 2
+        or array.shape[1] != 3
+        or len(array) == 0
+        or (count is not None and len(array) != count)
+    ):
+        raise ParameterError(f"{name} have shape {array.shape}; allowed: (m, 3), {rows}")
     if not np.all(np.isfinite(array)):
-        raise ParameterError("markers must be finite")
+        raise ParameterError(f"{name} must be finite")
     return array

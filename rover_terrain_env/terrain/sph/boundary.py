@@ -9,7 +9,8 @@ W_wf = W(|r_w - r_f|):
               / sum_f W_wf
 
 with sign = -1 (Adami-consistent, default) or +1 (paper-era). The prescribed velocity and
-acceleration are the rigid-body motion at a body marker and zero at a wall. With
+acceleration are the rigid-body motion of a body marker's velocity point (the marker itself
+unless ``settings.body_velocity`` is "surface", docs/terrain.md §8.2) and zero at a wall. With
 ``settings.wall_slip = "free_slip"`` (walls) or ``settings.body_slip = "free_slip"`` (bodies)
 a marker mirrors only the normal part of the mean soil velocity relative to its own,
 v_w = v_set + v_r - 2 (v_r . n) n with v_r = v_m - v_set, n along

@@ -55,6 +55,7 @@ def rotation(state: ti.template(), b: ti.i32) -> ti.math.mat3:
 @ti.kernel
 def place_markers(
     local: V3,
+    kin: V3,
     body: I1,
     m: ti.i32,
     state: BodyState,
@@ -64,16 +65,18 @@ def place_markers(
     acc: V3,
     rotational: ti.i32,
 ):
-    """Rigid marker motion: x = p + R r, v = v_b + w x R r, and the acceleration that enters
-    the boundary's hydrostatic term: a = a_b + al x R r + w x (w x R r) with ``rotational`` = 1
-    (the marker's own rigid acceleration), a = a_b with 0 (the body's translation only;
-    docs/terrain.md §8.3)."""
+    """Rigid marker motion: x = p + R r at the marker's body-frame offset r, and at its
+    velocity point k (``kin``) v = v_b + w x R k and the acceleration that enters the
+    boundary's hydrostatic term: a = a_b + al x R k + w x (w x R k) with ``rotational`` = 1
+    (the rigid acceleration), a = a_b with 0 (the body's translation only; docs/terrain.md
+    §8.3)."""
     ti.loop_config(serialize=ti.static(small_loops_serial()))
     for k in range(m):
         b = body[k]
-        arm = rotation(state, b) @ local[k]
+        turn = rotation(state, b)
+        arm = turn @ kin[k]
         omega = body_vec(state, b, 10)
-        x[offset + k] = body_vec(state, b, 0) + arm
+        x[offset + k] = body_vec(state, b, 0) + turn @ local[k]
         vel[k] = body_vec(state, b, 7) + omega.cross(arm)
         acc[k] = body_vec(state, b, 13)
         if rotational == 1:
