@@ -114,7 +114,7 @@ def wheel_velocity_points(wheel: WheelDesign, spacing: float) -> np.ndarray:
     cylinder r = R + d0/2 and its sides |y| = W/2 + d0/2 (docs/vehicle.md §2.3). A rim marker
     prescribes the velocity of the nearest point of that surface: on the cylinder (the
     nearer for the outer layer and most of the shell) it is moved out radially to R + d0/2,
-    on a side it keeps its own velocity (the rotation is about y). Without this a rim marker
+    on a side it keeps its own velocity (the wheel spins about y). Without this a rim marker
     at depth r below R + d0/2 prescribes the tangential velocity of a wheel that much smaller
     (docs/terrain.md §8.2). Grouser markers keep their own positions: the soil meets their
     faces, whose velocity is along the normal and the same at the marker's radius.

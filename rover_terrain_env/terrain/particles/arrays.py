@@ -71,9 +71,10 @@ class MarkerArrays:
     """Rigid-body markers, ``m`` of them, stored after soil and walls.
 
     local: ``m x 3`` offsets in the body frame [m]; kin: ``m x 3`` body-frame points [m] whose
-    rigid motion each marker prescribes (its velocity point, the marker itself unless the
-    body's owner gives another); body: ``m`` body id; vel, acc: ``m x 3`` prescribed rigid
-    velocity [m/s] and acceleration [m/s^2] in the world frame.
+    rigid motion each marker prescribes (its velocity point: the marker itself unless
+    ``settings.body_velocity`` is "surface" and the body gave points); body: ``m`` body id;
+    vel, acc: ``m x 3`` prescribed rigid velocity [m/s] and acceleration [m/s^2] in the world
+    frame.
     """
 
     def __init__(self, m: int) -> None:

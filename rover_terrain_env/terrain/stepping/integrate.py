@@ -69,7 +69,7 @@ def place_markers(
     velocity point k (``kin``) v = v_b + w x R k and the acceleration that enters the
     boundary's hydrostatic term: a = a_b + al x R k + w x (w x R k) with ``rotational`` = 1
     (the rigid acceleration), a = a_b with 0 (the body's translation only; docs/terrain.md
-    §8.3)."""
+    §8.2)."""
     ti.loop_config(serialize=ti.static(small_loops_serial()))
     for k in range(m):
         b = body[k]
