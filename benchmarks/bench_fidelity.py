@@ -56,14 +56,9 @@ TIMINGS: dict[str, Unit] = {"wall_s": "s"}
 
 def designs() -> dict[str, dict[str, float]]:
     """The study's designs: the anchors, then ``sobol_0`` ... (wheel box, seed 0)."""
-    from optim.bo.space import WHEEL_PARAMS, DesignSpace
+    from optim.bo.space import sobol_wheels
 
-    space = DesignSpace.create(WHEEL_PARAMS)
-    points = {
-        f"sobol_{i}": space.split(space.decode(unit))[0]
-        for i, unit in enumerate(space.sobol(SOBOL_POINTS, SOBOL_SEED))
-    }
-    return {**ANCHOR_DESIGNS, **points}
+    return {**ANCHOR_DESIGNS, **sobol_wheels(SOBOL_POINTS, SOBOL_SEED)}
 
 
 def plan(

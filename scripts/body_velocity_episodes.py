@@ -40,12 +40,9 @@ SOBOL_SEED = 0
 
 def all_designs(sobol: int) -> dict[str, dict[str, float]]:
     """The landmarks and the first ``sobol`` Sobol points of the wheel box, by name."""
-    from optim.bo.space import WHEEL_PARAMS, DesignSpace
+    from optim.bo.space import sobol_wheels
 
-    space = DesignSpace.create(WHEEL_PARAMS)
-    points = space.sobol(sobol, SOBOL_SEED) if sobol else []
-    named = {f"sobol_{i}": space.split(space.decode(unit))[0] for i, unit in enumerate(points)}
-    return {**STUDY_LANDMARKS, **named}
+    return {**STUDY_LANDMARKS, **sobol_wheels(sobol, SOBOL_SEED)}
 
 
 def run(

@@ -185,6 +185,14 @@ class DesignSpace:
         return cls.create(stored["free"], stored["fixed"], bounds)
 
 
+def sobol_wheels(n: int, seed: int) -> dict[str, dict[str, float]]:
+    """The first ``n`` scrambled Sobol points of the wheel box (``STUDY_BOUNDS``, seed
+    ``seed``) as wheel designs (``n_g`` an int), named ``sobol_0``, ``sobol_1``, ..."""
+    space = DesignSpace.create(WHEEL_PARAMS)
+    points = space.sobol(n, seed) if n else []
+    return {f"sobol_{i}": space.split(space.decode(unit))[0] for i, unit in enumerate(points)}
+
+
 def _float64():
     import torch
 

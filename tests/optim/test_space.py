@@ -14,6 +14,7 @@ from optim.bo.space import (
     PID_PARAMS,
     WHEEL_PARAMS,
     DesignSpace,
+    sobol_wheels,
 )
 from rover_terrain_env.validation import ParameterError
 
@@ -136,3 +137,18 @@ def test_sobol_points_are_seeded_and_stratified():
     assert np.all(np.bincount(cells, minlength=64) == 16)
     # the first points of a longer draw are the shorter draw (resume relies on it)
     np.testing.assert_array_equal(space.sobol(100, seed=3), points[:100])
+
+
+def test_sobol_wheels_are_named_designs_inside_the_wheel_box():
+    """The first points of the seeded sequence, as WheelDesign dicts with an integer n_g;
+    a longer draw starts with the same designs."""
+    wheels = sobol_wheels(8, seed=0)
+    assert list(wheels) == [f"sobol_{i}" for i in range(8)]
+    for wheel in wheels.values():
+        assert set(wheel) == set(WHEEL_PARAMS)
+        assert isinstance(wheel["n_g"], int)
+        for name, (lo, hi) in DEFAULT_BOUNDS.items():
+            if name in wheel:
+                assert lo <= wheel[name] <= hi
+    assert sobol_wheels(3, seed=0) == {k: wheels[k] for k in ("sobol_0", "sobol_1", "sobol_2")}
+    assert sobol_wheels(0, seed=0) == {}
