@@ -109,7 +109,9 @@ class ResolutionWarning(UserWarning):
     different wheel than the design (docs/scenarios.md §9.1)."""
 
 
-def resolution_warning(wheel: WheelDesign, spacing: float) -> str | None:
+def resolution_warning(
+    wheel: WheelDesign, spacing: float, placement: str = "on_surface"
+) -> str | None:
     """Which feature of ``wheel`` the BCE marker cloud at spacing ``spacing`` (d0) [m] does
     not resolve, as a short text, or None when the wheel is resolved.
 
@@ -117,7 +119,8 @@ def resolution_warning(wheel: WheelDesign, spacing: float) -> str | None:
     docs/scenarios.md §9.1):
 
     - rim: the rim shell holds fewer than ``MIN_BCE_LAYERS`` (3) marker layers, because the
-      layers at R, R - d0, R - 2 d0, ... run out of radius (those under d0/4 are dropped);
+      layers at R, R - d0, R - 2 d0, ... run out of radius (those under d0/4 are dropped;
+      inset layers start at R - d0/2 and one within d0/4 of the axis lies on it);
       the boundary is then thinner than the kernel support 2h = 2.4 d0, so a soil particle
       at the rim sees too few boundary neighbours;
     - grousers: the design has grousers (g_r > 0, n_g > 0) but they are shorter than d0/2,
@@ -126,6 +129,8 @@ def resolution_warning(wheel: WheelDesign, spacing: float) -> str | None:
     Args:
         wheel: the design.
         spacing: particle (marker) spacing d0 [m], > 0.
+        placement: the markers' placement (``vehicle.MARKER_PLACEMENTS``); inset layers sit
+            d0/2 deeper, so a rim may hold fewer.
     """
     from rover_terrain_env.vehicle.markers import (
         MIN_BCE_LAYERS,
@@ -134,7 +139,7 @@ def resolution_warning(wheel: WheelDesign, spacing: float) -> str | None:
     )
 
     problems = []
-    layers = rim_layer_radii(wheel, spacing).size
+    layers = rim_layer_radii(wheel, spacing, placement).size
     if layers < MIN_BCE_LAYERS:
         problems.append(
             f"rim of radius {wheel.rim_radius:.4g} m holds {layers} marker layer(s) "
@@ -150,10 +155,13 @@ def resolution_warning(wheel: WheelDesign, spacing: float) -> str | None:
     return f"wheel under-resolved at d0 = {spacing:g} m: " + "; ".join(problems)
 
 
-def warn_if_unresolved(wheel: WheelDesign, spacing: float) -> str | None:
-    """:func:`resolution_warning` of ``wheel`` at ``spacing`` [m], also issued as a
-    :class:`ResolutionWarning` when not None (for the caller's caller)."""
-    message = resolution_warning(wheel, spacing)
+def warn_if_unresolved(
+    wheel: WheelDesign, spacing: float, placement: str = "on_surface"
+) -> str | None:
+    """:func:`resolution_warning` of ``wheel`` at ``spacing`` [m] with the markers'
+    ``placement``, also issued as a :class:`ResolutionWarning` when not None (for the
+    caller's caller)."""
+    message = resolution_warning(wheel, spacing, placement)
     if message is not None:
         warnings.warn(message, ResolutionWarning, stacklevel=3)
     return message

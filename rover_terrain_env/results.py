@@ -33,7 +33,9 @@ class EpisodeResult:
     J constants actually used. ``formula_set`` names the terrain's formula set and
     ``terrain_settings`` holds every terrain setting (docs/terrain.md §13).
     ``resolution_warning`` is None when the spacing resolves the wheel, else what it does not
-    resolve (docs/scenarios.md §9.1). ``extra`` holds
+    resolve (docs/scenarios.md §9.1). ``marker_placement`` is where the wheels' marker layers
+    sit against their design surfaces (``vehicle.MARKER_PLACEMENTS``, docs/vehicle.md §2.3).
+    ``extra`` holds
     scenario-specific results (single-wheel: slip, sinkage_m, drawbar_n, torque_nm and their
     series) and is merged into ``to_dict``. The statuses and the objective are described in
     docs/scenarios.md §1 and §8.
@@ -63,6 +65,7 @@ class EpisodeResult:
     objective_bound: float | None = None
     formula_set: str = "chrono"
     terrain_settings: dict[str, Any] = field(default_factory=dict)
+    marker_placement: str = "on_surface"
     soil: dict[str, float] = field(default_factory=dict)
     arch: str = "cpu"
     trajectory: dict[str, list[float]] | None = None

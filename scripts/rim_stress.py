@@ -41,7 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
+from rover_terrain_env import __version__
 from rover_terrain_env.terrain import CRMTerrain
+from rover_terrain_env.vehicle import MARKER_PLACEMENTS
 from validation.cases import settling, wheel_drawbar, wheel_tests
 
 BIN_DEG = 10.0  # width of the angle bins [deg]
@@ -102,6 +104,12 @@ def main() -> None:
         "--slip-at-effective-rim",
         action="store_true",
         help="the slip holds at the effective rim r_o + d0/2, not at the wheel's radius",
+    )
+    parser.add_argument(
+        "--marker-placement",
+        choices=MARKER_PLACEMENTS,
+        default="on_surface",
+        help="the rim's marker layers on its surface or d0/2 inside it (docs/vehicle.md §2.3)",
     )
     parser.add_argument(
         "--bed-settle",
@@ -173,11 +181,12 @@ def main() -> None:
         on_sample=read,
         slip_at_effective_rim=args.slip_at_effective_rim,
         bed_settle=args.bed_settle,
+        marker_placement=args.marker_placement,
     )
     samples = len(parts["pressure"])
     if samples == 0:
         raise SystemExit(f"{args.name}: the drive ended ({record['status']}) before its window")
-    radius = wheel_drawbar.effective_radius(args.spacing)
+    radius = wheel_drawbar.effective_radius(args.spacing, args.marker_placement)
     area = math.radians(BIN_DEG) * radius * width
     result = {
         "name": args.name,
@@ -187,6 +196,7 @@ def main() -> None:
         "settings_overrides": json.loads(args.settings),
         "travel_speed": args.travel_speed,
         "bed_settle": args.bed_settle,
+        "marker_placement": args.marker_placement,
         "slip_radius_m": record["slip_radius_m"],
         "samples": samples,
         "theta_deg": (0.5 * (EDGES[:-1] + EDGES[1:])).tolist(),
@@ -207,6 +217,8 @@ def main() -> None:
             "particles": float(np.mean([a["particles"] for a in ahead])),
         },
         "status": record["status"],
+        "formula_set": record["formula_set"],
+        "version": __version__,
     }
     (out / f"{args.name}.json").write_text(json.dumps(result, indent=1))
     print(

@@ -193,20 +193,30 @@ def test_racetrack_stays_in_its_corridor():
             assert error == pytest.approx(ep.path.closest_point((x, y)).distance, abs=1e-12)
 
 
-def test_single_wheel_rig_carries_its_load():
+@pytest.fixture(scope="module")
+def rig_runs():
+    """The rig with 1.71 kg at 2 rad/s for 0.7 s at 4 cm, with either marker placement."""
+    wheel = {"r_o": 0.1, "w_r": 1.0, "g_r": 0.15, "n_g": 8, "alpha_g": 90.0}
+    return {
+        placement: evaluate(
+            wheel,
+            scenario="single-wheel",
+            spacing=SPACING,
+            arch="cpu",
+            max_time=0.7,
+            scenario_overrides={"steady_start_s": 0.4, "length": 0.8},
+            marker_placement=placement,
+        )
+        for placement in ("on_surface", "inset")
+    }
+
+
+def test_single_wheel_rig_carries_its_load(rig_runs):
     """Rig with 1.71 kg at 2 rad/s: once settled, the soil's mean vertical force balances m g
     within 15 % (the carriage has no suspension, so it bobs more than the rover); the wheel
     neither falls through nor floats (|sinkage| below one spacing); it rolls forward with a
     slip between -0.5 and 1."""
-    wheel = {"r_o": 0.1, "w_r": 1.0, "g_r": 0.15, "n_g": 8, "alpha_g": 90.0}
-    result = evaluate(
-        wheel,
-        scenario="single-wheel",
-        spacing=SPACING,
-        arch="cpu",
-        max_time=0.7,
-        scenario_overrides={"steady_start_s": 0.4, "length": 0.8},
-    )
+    result = rig_runs["on_surface"]
     assert result.status == "ok"
     series = result.extra["series"]
     steady = np.asarray(series["t"]) >= 0.4
@@ -221,6 +231,18 @@ def test_single_wheel_rig_carries_its_load():
     assert d["preset"] == "none" and "grousers 0.015 m tall" in d["resolution_warning"]
 
 
+def test_inset_markers_let_the_rig_wheel_sink_deeper(rig_runs):
+    """Soil stops about d0/2 beyond a marker layer, so a wheel whose layers sit d0/2 inside
+    its surfaces ("inset") rests about d0/2 deeper, measured to its nominal rim, than the
+    paper's layers on the surfaces. On a rim of 4 cm markers soil particles nestle between
+    the markers and the stand-off is smaller than a flat wall's; the test asks for more than
+    d0/8 and less than d0. The result records the placement."""
+    for placement, result in rig_runs.items():
+        assert result.status == "ok" and result.marker_placement == placement
+    sinkage = {placement: result.extra["sinkage_m"] for placement, result in rig_runs.items()}
+    assert SPACING / 8 < sinkage["inset"] - sinkage["on_surface"] < SPACING
+
+
 def test_bad_input_raises_parameter_error():
     with pytest.raises(ParameterError, match="scenario"):
         RoverEpisode("moon-walk")
@@ -228,6 +250,8 @@ def test_bad_input_raises_parameter_error():
         evaluate({"r_o": 0.5}, scenario="pull", spacing=SPACING, arch="cpu")
     with pytest.raises(ParameterError, match="spacing"):
         RoverEpisode("pull", spacing=0.5)
+    with pytest.raises(ParameterError, match=r"marker_placement='deep'.*on_surface.*inset"):
+        RoverEpisode("pull", marker_placement="deep")
 
 
 def test_bad_values_are_named_with_the_range_the_user_can_act_on():
@@ -361,6 +385,8 @@ def test_resolution_rule_names_the_unresolved_features():
     assert resolution_warning(WheelDesign.from_dict(RESOLVED_AT_4CM), SPACING) is None
     bare = WheelDesign(r_o=0.05, w_r=1.0, g_r=0.0, n_g=8, alpha_g=90.0)
     assert resolution_warning(bare, 0.02) is None  # no grousers to lose, 3 rim layers
+    assert resolution_warning(bare, 0.02, "inset") is None  # 4 and 2 cm, and the axis
+    assert "2 marker layer(s)" in resolution_warning(bare, 0.04, "inset")  # 3 cm, the axis
     flat = WheelDesign(r_o=0.14, w_r=1.0, g_r=0.05, n_g=8, alpha_g=90.0)
     only_grousers = resolution_warning(flat, 0.02)
     assert only_grousers is not None and "rim" not in only_grousers

@@ -22,7 +22,8 @@ from rover_terrain_env.progress import progress_bar
 from rover_terrain_env.results import EpisodeResult, arch_name
 from rover_terrain_env.scenarios import get_scenario
 from rover_terrain_env.scenarios.single_wheel import SingleWheelParams
-from rover_terrain_env.validation import ParameterError, check_range
+from rover_terrain_env.validation import ParameterError, check_choice, check_range
+from rover_terrain_env.vehicle.markers import MARKER_PLACEMENTS
 
 if TYPE_CHECKING:
     from rover_terrain_env.terrain import CRMTerrain, SPHSettings
@@ -133,6 +134,7 @@ def run_single_wheel(
     on_sample: Callable[[CRMTerrain, float], None] | None = None,
     bed_settle_s: float = 0.0,
     bed_settle_damping: float = 0.0,
+    marker_placement: str = "on_surface",
 ) -> EpisodeResult:
     """Run the rig with ``wheel`` (any positive geometry) and return its result.
 
@@ -143,7 +145,8 @@ def run_single_wheel(
     under the resting wheel (docs/validation.md §3.3). ``on_sample``, if given, is called
     with the terrain and the time [s] at every sample of the series, to read fields the
     result does not keep (the particles' densities and stresses, the forces on the wheel's
-    markers).
+    markers). ``marker_placement`` is where the wheel's marker layers sit against its design
+    surfaces (``vehicle.MARKER_PLACEMENTS``, docs/vehicle.md §2.3).
 
     ``overrides`` are :class:`SingleWheelParams` fields (e.g. mass, omega, slope_deg, slip,
     length, width, depth); ``max_time`` replaces ``duration_s``. The result's ``extra`` holds
@@ -156,6 +159,7 @@ def run_single_wheel(
 
     started = wallclock.perf_counter()
     check_range("bed_settle_s", bed_settle_s, 0.0, 60.0, unit="s")
+    check_choice("marker_placement", marker_placement, MARKER_PLACEMENTS)
     check_range("bed_settle_damping", bed_settle_damping, 0.0, 1e6, unit="1/s")
     if bed_settle_damping > 0.0 and bed_settle_s == 0.0:
         raise ParameterError(
@@ -169,7 +173,7 @@ def run_single_wheel(
     params: SingleWheelParams = get_scenario("single-wheel", values, seed)
     wheel = as_wheel(wheel)
     soil_model = as_soil(soil)
-    resolution = warn_if_unresolved(wheel, spacing)
+    resolution = warn_if_unresolved(wheel, spacing, marker_placement)
     terrain = CRMTerrain(
         soil=soil_model,
         spacing=spacing,
@@ -182,7 +186,10 @@ def run_single_wheel(
     terrain.add_container(
         lo=(0.0, -half, 0.0), hi=(params.length, half, params.depth + params.wall_height)
     )
-    body = terrain.add_body(wheel_markers(wheel, spacing), wheel_velocity_points(wheel, spacing))
+    body = terrain.add_body(
+        wheel_markers(wheel, spacing, marker_placement),
+        wheel_velocity_points(wheel, spacing, marker_placement),
+    )
     size = params.active_domain_m
     terrain.set_active_domain(size=(size, size, size) if size else None, delay=0.0)
     if bed_settle_s > 0.0:
@@ -247,6 +254,7 @@ def run_single_wheel(
         resolution_warning=resolution,
         formula_set=terrain.settings.formula_set,
         terrain_settings=terrain.settings.to_dict(),
+        marker_placement=marker_placement,
         soil=soil_model.to_dict(),
         arch=arch_name(),
         trajectory={key: list(series[key]) for key in ("t", "x", "z")}

@@ -55,6 +55,7 @@ from rover_terrain_env.validation import (
     check_known_keys,
     check_range,
 )
+from rover_terrain_env.vehicle.markers import MARKER_PLACEMENTS
 
 if TYPE_CHECKING:
     from rover_terrain_env.terrain import CRMTerrain, Soil, SPHSettings, TerrainState
@@ -208,6 +209,7 @@ class RoverEpisode:
         sph_settings: SPHSettings | None = None,
         control_period: float | None = None,
         preset: str = DEFAULT_PRESET,
+        marker_placement: str = "on_surface",
     ) -> None:
         self.entry = scenario_entry(scenario, choices=scenario_names("rover"))
         self.scenario_name = scenario
@@ -223,6 +225,9 @@ class RoverEpisode:
         )
         self.scenario_overrides = dict(scenario_overrides or {})
         self.preset = check_choice("preset", preset, PRESETS)
+        self.marker_placement = check_choice(
+            "marker_placement", marker_placement, MARKER_PLACEMENTS
+        )
         if isinstance(objective, ObjectiveConstants):
             self.objective_preset, self.constants = "custom", objective
         else:
@@ -301,8 +306,8 @@ class RoverEpisode:
         substeps = math.ceil(terrain.dt / MAX_TIMESTEP_S)
         if substeps > self.coupling.vehicle_substeps:
             self.coupling = dataclasses.replace(self.coupling, vehicle_substeps=substeps)
-        markers = wheel_markers(wheel, self.spacing)
-        points = wheel_velocity_points(wheel, self.spacing)
+        markers = wheel_markers(wheel, self.spacing, self.marker_placement)
+        points = wheel_velocity_points(wheel, self.spacing, self.marker_placement)
         bodies = [terrain.add_body(markers, points) for _ in range(4)]
         size = self.scenario.active_domain_m
         terrain.set_active_domain(size=(size, size, size) if size else None, delay=0.0)
@@ -345,7 +350,7 @@ class RoverEpisode:
         """
         started = wallclock.perf_counter()
         wheel, _ = self.design_from_options(wheel, None)
-        self.resolution_warning = warn_if_unresolved(wheel, self.spacing)
+        self.resolution_warning = warn_if_unresolved(wheel, self.spacing, self.marker_placement)
         self.seed = int(seed)
         if self.entry.seeded_path and self.seed != self._scenario_seed:
             self.scenario = get_scenario(
@@ -372,8 +377,8 @@ class RoverEpisode:
 
             self.terrain.restore(self._snapshot)
             if wheel != self._terrain_wheel:
-                markers = wheel_markers(wheel, self.spacing)
-                points = wheel_velocity_points(wheel, self.spacing)
+                markers = wheel_markers(wheel, self.spacing, self.marker_placement)
+                points = wheel_velocity_points(wheel, self.spacing, self.marker_placement)
                 for body in self.coupler.bodies:
                     self.terrain.set_body_markers(body, markers, points)
                 self._terrain_wheel = wheel
@@ -724,6 +729,7 @@ class RoverEpisode:
             resolution_warning=self.resolution_warning,
             formula_set=self.terrain.settings.formula_set,
             terrain_settings=self.terrain.settings.to_dict(),
+            marker_placement=self.marker_placement,
             soil=self.soil.to_dict(),
             arch=arch_name(),
             trajectory={k: list(v) for k, v in self._trajectory.items()}

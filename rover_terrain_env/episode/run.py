@@ -41,6 +41,7 @@ def evaluate(
     gravity: tuple[float, float, float] = DEFAULT_GRAVITY,
     preset: str = DEFAULT_PRESET,
     prune_above: float | None = None,
+    marker_placement: str = "on_surface",
 ) -> EpisodeResult:
     """Run one episode of ``scenario`` with this design and return its result.
 
@@ -52,7 +53,9 @@ def evaluate(
     ``scenario_overrides`` win over the preset's values (docs/scenarios.md §1.5). A wheel the
     spacing does not resolve gives a ``ResolutionWarning`` and the result's
     ``resolution_warning`` (docs/scenarios.md §9.1). ``prune_above`` stops the episode early
-    with status ``"pruned"`` (see :func:`run_episode`).
+    with status ``"pruned"`` (see :func:`run_episode`). ``marker_placement`` puts the wheels'
+    marker layers on their design surfaces ("on_surface", the paper's) or d0/2 inside them
+    ("inset", so that the soil meets the design's surfaces; docs/vehicle.md §2.3).
     The "single-wheel" scenario runs the rig: it has no steering, no objective and takes
     the slope from ``scenario_overrides["slope_deg"]``, so ``pid``, ``weights``,
     ``objective``, ``preset``, ``gravity`` and ``prune_above`` must stay at their defaults
@@ -81,6 +84,7 @@ def evaluate(
             max_time=max_time,
             progress=progress,
             record_trajectory=record_trajectory,
+            marker_placement=marker_placement,
         )
     started = wallclock.perf_counter()
     episode = RoverEpisode(
@@ -93,6 +97,7 @@ def evaluate(
         scenario_overrides,
         objective=objective,
         preset=preset,
+        marker_placement=marker_placement,
     )
     return run_episode(
         episode, wheel, pid, seed, weights, record_trajectory, progress, started, prune_above

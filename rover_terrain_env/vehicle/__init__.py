@@ -11,7 +11,11 @@ from typing import TYPE_CHECKING, Any
 
 from rover_terrain_env.vehicle.art_car import RoverParams
 from rover_terrain_env.vehicle.inertia import WheelInertia
-from rover_terrain_env.vehicle.markers import wheel_markers, wheel_velocity_points
+from rover_terrain_env.vehicle.markers import (
+    MARKER_PLACEMENTS,
+    wheel_markers,
+    wheel_velocity_points,
+)
 from rover_terrain_env.vehicle.mjcf import WHEEL_ORDER
 from rover_terrain_env.vehicle.wheel import (
     DESIGN_KEYS,
@@ -32,6 +36,7 @@ _LAZY = {
 
 __all__ = [
     "DESIGN_KEYS",
+    "MARKER_PLACEMENTS",
     "STUDY_BOUNDS",
     "STUDY_LANDMARKS",
     "WHEEL_ORDER",

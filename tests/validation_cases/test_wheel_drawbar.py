@@ -98,6 +98,17 @@ def test_the_slip_can_hold_at_the_effective_rim() -> None:
         wheel_drawbar.rig_overrides(point, slip_radius=0.5 * wheel_tests.WHEEL_RADIUS)
 
 
+def test_inset_markers_put_the_effective_rim_on_the_wheel_and_are_not_the_case() -> None:
+    """Soil meets the rim d0/2 beyond its outer layer: at R + d0/2 with the layers on the
+    surface, at R with them inset by d0/2. The case itself runs the paper's placement, so a
+    journaled inset run is not one of its records."""
+    assert wheel_drawbar.effective_radius(0.02) == pytest.approx(wheel_tests.WHEEL_RADIUS + 0.01)
+    assert wheel_drawbar.effective_radius(0.02, "inset") == wheel_tests.WHEEL_RADIUS
+    record = {"setup": wheel_drawbar.setup(), "kind": "press", "marker_placement": "inset"}
+    assert not wheel_drawbar.is_current(record)
+    assert wheel_drawbar.is_current({**record, "marker_placement": "on_surface"})
+
+
 def test_grousers_count_only_where_the_spacing_keeps_them() -> None:
     assert not wheel_tests.grousers_resolved(0.02)
     assert wheel_tests.grousers_resolved(0.01)

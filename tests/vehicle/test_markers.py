@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 
 from rover_terrain_env.validation import ParameterError
 from rover_terrain_env.vehicle import WheelDesign, wheel_markers, wheel_velocity_points
-from rover_terrain_env.vehicle.markers import rim_layer_radii
+from rover_terrain_env.vehicle.markers import grouser_layer_heights, rim_layer_radii
 
 D0 = 0.005
 CENTRE = WheelDesign(r_o=0.1, w_r=1.0, g_r=0.15, n_g=8, alpha_g=90.0)
@@ -135,6 +135,66 @@ def test_velocity_points_lie_on_the_surface_the_soil_meets(spacing: float) -> No
     outer = rim & np.isclose(_radii(markers), CENTRE.rim_radius)
     assert np.all(moved[outer])
     assert np.any(rim & ~moved)  # the inner layers' end rows face the sides
+
+
+@pytest.mark.parametrize("spacing", [0.02, 0.005])
+def test_inset_markers_sit_half_a_spacing_inside_every_face(spacing: float) -> None:
+    """Inset layers are the surface layers moved d0/2 inwards: rim layers at R - d0/2 - k d0,
+    rim rows out to |y| = W/2 - d0/2, grouser layers at the same heights above the outer rim
+    layer (tips at r_o - d0/2, not r_o), so that the soil, stopping d0/2 beyond the layers,
+    meets the design's rim, sides and grouser tips."""
+    half = 0.5 * spacing
+    np.testing.assert_allclose(
+        rim_layer_radii(CENTRE, spacing, "inset"), rim_layer_radii(CENTRE, spacing) - half
+    )
+    for placement, inset in (("on_surface", 0.0), ("inset", half)):
+        markers = wheel_markers(CENTRE, spacing, placement)
+        azimuths = np.asarray(CENTRE.grouser_azimuths())
+        theta = np.arctan2(markers[:, 2], markers[:, 0])
+        gap = np.abs(np.angle(np.exp(1j * (theta[:, None] - azimuths[None, :]))))
+        nearest = azimuths[np.argmin(gap, axis=1)]
+        u = markers[:, 0] * np.cos(nearest) + markers[:, 2] * np.sin(nearest)
+        grouser = u > CENTRE.rim_radius - inset + 1e-9
+        assert u[grouser].max() == pytest.approx(CENTRE.r_o - inset, abs=1e-12)
+        assert np.abs(markers[~grouser, 1]).max() == pytest.approx(
+            0.5 * CENTRE.width - inset, abs=1e-12
+        )
+        heights = np.unique((u[grouser] - (CENTRE.rim_radius - inset)).round(9))
+        np.testing.assert_allclose(heights, np.sort(grouser_layer_heights(CENTRE, spacing)))
+
+
+@pytest.mark.parametrize("spacing", [0.02, 0.005])
+def test_inset_velocity_points_lie_on_the_design_surface(spacing: float) -> None:
+    """With inset markers the surface the soil meets is the design's: every outer-layer
+    velocity point lies on r = R and the moved points stay within |y| <= W/2."""
+    markers = wheel_markers(CENTRE, spacing, "inset")
+    points = wheel_velocity_points(CENTRE, spacing, "inset")
+    outer = np.isclose(_radii(markers), CENTRE.rim_radius - 0.5 * spacing)
+    np.testing.assert_allclose(_radii(points[outer]), CENTRE.rim_radius, rtol=1e-12)
+    moved = np.any(points != markers, axis=1)
+    np.testing.assert_allclose(_radii(points[moved]), CENTRE.rim_radius, rtol=1e-12)
+    assert np.abs(points[:, 1]).max() <= 0.5 * CENTRE.width + 1e-12
+
+
+def test_an_inset_rim_that_would_leave_its_core_empty_fills_the_axis() -> None:
+    """The smallest wheel at 3 cm: surface layers at 50 and 20 mm (a layer at -10 mm is
+    dropped). Inset, the layers would be 35 and 5 mm; the 5 mm layer (within d0/4 of the axis)
+    becomes one marker per row on the axis, so no hole wider than d0 is left inside the rim;
+    its velocity point is its own (the centre's)."""
+    smallest = WheelDesign(r_o=0.05, w_r=0.7, g_r=0.0, n_g=2, alpha_g=90.0)
+    np.testing.assert_allclose(rim_layer_radii(smallest, 0.03), [0.05, 0.02])
+    np.testing.assert_allclose(rim_layer_radii(smallest, 0.03, "inset"), [0.035, 0.0])
+    markers = wheel_markers(smallest, 0.03, "inset")
+    axis = _radii(markers) == 0.0
+    assert axis.sum() == 1  # one row: W - d0 = 5 mm
+    points = wheel_velocity_points(smallest, 0.03, "inset")
+    np.testing.assert_array_equal(points[axis], markers[axis])
+    assert np.all(np.isfinite(points))
+
+
+def test_an_unknown_placement_is_refused() -> None:
+    with pytest.raises(ParameterError, match=r"placement='outside'.*on_surface.*inset"):
+        wheel_markers(CENTRE, D0, "outside")
 
 
 def test_bad_spacing_is_refused() -> None:

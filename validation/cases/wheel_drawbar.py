@@ -24,6 +24,7 @@ import numpy as np
 from rover_terrain_env.scenarios.single_wheel import SingleWheelParams
 from rover_terrain_env.terrain import SPHSettings
 from rover_terrain_env.validation import ParameterError
+from rover_terrain_env.vehicle.markers import marker_inset
 from validation.cases.pressing import press_down, settled_bed
 from validation.cases.settling import LIGHT_DAMPING, settle_damping
 from validation.cases.wheel_tests import (
@@ -64,11 +65,12 @@ SETTLE_S = 0.3  # bed settling before the press [s]
 FORCE_SMOOTHING = 10  # steps of the moving mean of the press force
 
 
-def effective_radius(spacing: float) -> float:
-    """The wheel's radius as the soil sees it [m]: the rim's outer marker layer lies on the
-    nominal radius (docs/vehicle.md §2.3) and soil stops half a spacing beyond a marker layer,
-    as at a wall (docs/terrain.md §8.1), so the rim reaches d0 / 2 past it."""
-    return WHEEL_RADIUS + 0.5 * spacing
+def effective_radius(spacing: float, marker_placement: str = "on_surface") -> float:
+    """The wheel's radius as the soil sees it [m]: soil stops half a spacing beyond a marker
+    layer, as at a wall (docs/terrain.md §8.1), so the rim reaches d0 / 2 past its outer
+    layer. That layer lies on the nominal radius, or d0 / 2 inside it with "inset" markers
+    (docs/vehicle.md §2.3)."""
+    return WHEEL_RADIUS + (0.5 * spacing - marker_inset(marker_placement, spacing))
 
 
 def setup(body_slip: str = "no_slip") -> dict[str, Any]:
@@ -95,8 +97,11 @@ def setup(body_slip: str = "no_slip") -> dict[str, Any]:
 
 def is_current(record: Mapping[str, Any], body_slip: str = "no_slip") -> bool:
     """Whether a journaled run was made with this case's constants: the same :func:`setup`,
+    the markers on the wheel's surfaces (records older than the placement had them there),
     and for a drive the slip held at the effective rim."""
     if record.get("setup") != setup(body_slip):
+        return False
+    if record.get("marker_placement", "on_surface") != "on_surface":
         return False
     if record.get("kind") != "drive":
         return True
@@ -153,12 +158,14 @@ def simulate_press(
     settings: Mapping[str, Any] | None = None,
     soil: Mapping[str, float] | None = None,
     bed_settle: str = "light_damping",
+    marker_placement: str = "on_surface",
 ) -> dict[str, Any]:
     """Press the smooth wheel into a settled bed of the sand at PRESS_SPEED, as the static
     tests did; the sinkage [m] at which it first carries each load of STATIC_COMPARED_N.
     ``settings`` and ``soil`` override terrain settings and sand fields as in
     :func:`simulate`, ``bed_settle`` is how the bed settles
-    (:mod:`validation.cases.settling`); all are recorded with the result.
+    (:mod:`validation.cases.settling`), ``marker_placement`` places the wheel's markers
+    (``vehicle.MARKER_PLACEMENTS``); all are recorded with the result.
 
     Sinkage is measured from the settled surface (the top particle centres plus d0 / 2) to the
     bottom of the effective rim (:func:`effective_radius`); the press starts with it a quarter
@@ -173,12 +180,12 @@ def simulate_press(
         bed_soil,
         spacing,
         PRESS_BED,
-        wheel_markers(wheel_design("smooth"), spacing),
+        wheel_markers(wheel_design("smooth"), spacing, marker_placement),
         SETTLE_S,
         damping,
         numerics,
     )
-    radius = effective_radius(spacing)
+    radius = effective_radius(spacing, marker_placement)
     start_z = bed.surface + radius + 0.25 * spacing
     duration = (PRESS_DEPTH + 0.25 * spacing) / PRESS_SPEED
     heights, forces = press_down(
@@ -205,6 +212,7 @@ def simulate_press(
         "settings_overrides": dict(settings or {}),
         "soil_overrides": dict(soil or {}),
         "bed_settle": bed_settle,
+        "marker_placement": marker_placement,
         "status": "ok" if np.all(np.isfinite(carried)) else "short",
         "sinkage_at_loads_m": carried,
         "formula_set": bed.terrain.settings.formula_set,
@@ -226,6 +234,7 @@ def simulate(
     drive_scale: float = 1.0,
     on_sample: Callable[[CRMTerrain, float], None] | None = None,
     bed_settle: str | None = None,
+    marker_placement: str = "on_surface",
 ) -> dict[str, Any]:
     """Run the rig at one (wheel, slip); DP/W, sinkage and the drift of DP in the window.
 
@@ -239,10 +248,13 @@ def simulate(
     ``on_sample`` is called with the terrain and the time [s] at every sample
     (``run_single_wheel``). ``slip_at_effective_rim`` says where the measured slip holds: at
     the effective rim the soil meets (the case's datum) or at the wheel's radius (the rig's,
-    and the ablation's; :func:`rig_overrides`, docs/validation.md §5.2)."""
+    and the ablation's; :func:`rig_overrides`, docs/validation.md §5.2).
+    ``marker_placement`` places the wheel's markers (``vehicle.MARKER_PLACEMENTS``); the
+    effective rim, and so the sinkage datum, follows it."""
     from rover_terrain_env.episode.rig import run_single_wheel
 
-    slip_radius = effective_radius(spacing) if slip_at_effective_rim else WHEEL_RADIUS
+    radius = effective_radius(spacing, marker_placement)
+    slip_radius = radius if slip_at_effective_rim else WHEEL_RADIUS
     overrides = rig_overrides(point, travel_speed, drive_scale, slip_radius)
     bed_soil, numerics = sand(**(soil or {})), _settings(body_slip, **(settings or {}))
     settle = {}
@@ -256,6 +268,7 @@ def simulate(
         overrides=overrides,
         sph_settings=numerics,
         on_sample=on_sample,
+        marker_placement=marker_placement,
         **settle,
     )
     series = result.extra["series"]
@@ -277,11 +290,12 @@ def simulate(
         "drive_scale": drive_scale,
         "bed_settle": bed_settle,
         "slip_radius_m": slip_radius,
+        "marker_placement": marker_placement,
         "status": result.status,
         "ratio": result.extra["drawbar_n"] / load,
         "ratio_first_half": float(np.mean(halves[0])) / load if halves[0].size else math.nan,
         "ratio_second_half": float(np.mean(halves[1])) / load if halves[1].size else math.nan,
-        "sinkage_m": result.extra["sinkage_m"] + 0.5 * spacing,  # rig: to the nominal rim
+        "sinkage_m": result.extra["sinkage_m"] + radius - WHEEL_RADIUS,  # rig: nominal rim
         "torque_nm": result.extra["torque_nm"],
         "load_n": load,
         "formula_set": result.formula_set,
