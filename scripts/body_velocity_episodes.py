@@ -137,6 +137,7 @@ def plot_against_finest(
     compared = [d for d in designs if d in finest]
     reference = [finest[d][1] for d in compared]
     low, high = 0.9 * min(reference), 1.1 * max(reference)
+    failures = []
     for model, marker in zip(models, "osD^v", strict=False):
         x, y, failed = [], [], []
         for d in compared:
@@ -147,8 +148,11 @@ def plot_against_finest(
             else:
                 failed.append(finest[d][1])
         axis.scatter(x, y, marker=marker, label=f"{model}", alpha=0.8)
-        axis.scatter(failed, [low] * len(failed), marker=marker, facecolors="none", color="k")
+        failures.append((failed, marker))
         high = max(high, 1.05 * max(y, default=high))
+    floor = low + 0.02 * (high - low)
+    for failed, marker in failures:
+        axis.scatter(failed, [floor] * len(failed), marker=marker, facecolors="none", color="k")
     axis.plot([low, high], [low, high], color="grey", lw=0.8)
     axis.set_xlim(low, high)
     axis.set_ylim(low, high)

@@ -17,6 +17,9 @@ wheel whose soil force acted at its lowest point would carry, -r_o F_ix ("couple
 force"): an excess means the soil holds the wheel by a torque its traction does not explain.
 Each wheel's vertical load (front and rear axle sums) is recorded too.
 
+``--body-velocity`` and ``--marker-placement`` run the wheels as another wheel model
+(docs/traction.md §6); the records then carry both in their name.
+
 Usage (docs/results.md §1 shows and discusses both wheels at 3 cm)::
 
     python scripts/pitch_diagnosis.py --out out/pitch [--spacing 0.03] [--wheel largest]
@@ -31,14 +34,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rover_terrain_env.vehicle import STUDY_LANDMARKS
+from rover_terrain_env.terrain.settings import BODY_VELOCITIES
+from rover_terrain_env.vehicle import MARKER_PLACEMENTS, STUDY_LANDMARKS
 
 if TYPE_CHECKING:
     from rover_terrain_env.episode import RoverEpisode
 
 #: wheels to diagnose: the largest corner of the study box (flips in the pull test at 3 and
-#: 2 cm) and the box centre (does not)
-WHEELS = {name: STUDY_LANDMARKS[name] for name in ("largest", "centre")}
+#: 2 cm), the box centre (does not) and the smallest corner (flips with inset markers)
+WHEELS = {name: STUDY_LANDMARKS[name] for name in ("largest", "centre", "smallest")}
 #: columns of the per-period record
 COLUMNS = (
     "t",
@@ -89,11 +93,21 @@ def moments(episode: RoverEpisode) -> dict[str, float]:
     }
 
 
-def run(wheel_name: str, spacing: float, out: Path) -> list[dict[str, float]]:
-    """Run the pull episode of ``wheel_name`` at ``spacing`` and journal its records."""
+def run(
+    wheel_name: str, spacing: float, out: Path, body_velocity: str, marker_placement: str
+) -> list[dict[str, float]]:
+    """Run the pull episode of ``wheel_name`` at ``spacing`` with this wheel model and journal
+    its records."""
     from rover_terrain_env.episode import RoverEpisode
+    from rover_terrain_env.episode.rover import rover_sph_settings
 
-    episode = RoverEpisode(scenario="pull", spacing=spacing, arch="cpu")
+    episode = RoverEpisode(
+        scenario="pull",
+        spacing=spacing,
+        arch="cpu",
+        sph_settings=rover_sph_settings(body_velocity=body_velocity),
+        marker_placement=marker_placement,
+    )
     episode.reset(wheel=WHEELS[wheel_name])
     rows = []
     period = episode.control_period
@@ -101,9 +115,28 @@ def run(wheel_name: str, spacing: float, out: Path) -> list[dict[str, float]]:
         episode.advance(period)
         if episode.coupler.last_forces is not None:
             rows.append(moments(episode))
-    summary = {"wheel": wheel_name, "spacing": spacing, "status": episode.status, "rows": rows}
-    (out / f"{wheel_name}_{spacing:g}.json").write_text(json.dumps(summary))
+    summary = {
+        "wheel": wheel_name,
+        "spacing": spacing,
+        "body_velocity": body_velocity,
+        "marker_placement": marker_placement,
+        "status": episode.status,
+        "rows": rows,
+    }
+    (out / record_name(wheel_name, spacing, body_velocity, marker_placement)).write_text(
+        json.dumps(summary)
+    )
     return rows
+
+
+def record_name(wheel_name: str, spacing: float, body_velocity: str, placement: str) -> str:
+    """The record's file name; the default wheel model adds nothing to it."""
+    model = (
+        ""
+        if (body_velocity, placement) == ("markers", "on_surface")
+        else (f"_{body_velocity}_{placement}")
+    )
+    return f"{wheel_name}_{spacing:g}{model}.json"
 
 
 def plot(rows: list[dict[str, float]], title: str, path: Path) -> None:
@@ -141,16 +174,22 @@ def main() -> None:
     parser.add_argument("--out", default="out/pitch", help="output folder")
     parser.add_argument("--spacing", type=float, default=0.03, help="particle spacing [m]")
     parser.add_argument("--wheel", default="largest", choices=sorted(WHEELS))
+    parser.add_argument("--body-velocity", default="markers", choices=BODY_VELOCITIES)
+    parser.add_argument("--marker-placement", default="on_surface", choices=MARKER_PLACEMENTS)
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    saved = out / f"{args.wheel}_{args.spacing:g}.json"
+    model = (args.body_velocity, args.marker_placement)
+    saved = out / record_name(args.wheel, args.spacing, *model)
     rows = (
         json.loads(saved.read_text())["rows"]
         if saved.exists()
-        else run(args.wheel, args.spacing, out)
+        else run(args.wheel, args.spacing, out, *model)
     )
-    plot(rows, f"pull, {args.wheel} wheel, d0 = {args.spacing:g} m", saved.with_suffix(".png"))
+    title = f"pull, {args.wheel} wheel, d0 = {args.spacing:g} m"
+    if model != ("markers", "on_surface"):
+        title += f", {args.body_velocity} velocity, {args.marker_placement} markers"
+    plot(rows, title, saved.with_suffix(".png"))
     for start in np.arange(0.0, rows[-1]["t"], 0.25):
         window = [row for row in rows if start <= row["t"] < start + 0.25]
         if window:

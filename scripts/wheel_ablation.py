@@ -50,7 +50,8 @@ class Variant:
     speed [m/s], the drive's length (in units of the case's 10 cm), or how the bed settles
     (``bed_settle``, one of ``validation.cases.settling.BED_SETTLES``; None: the case's, a
     drive's bin falling into its weight under the resting wheel and a press's bed settled
-    with light damping)."""
+    with light damping), or where the wheel's markers sit (``marker_placement``,
+    docs/vehicle.md §2.3)."""
 
     name: str
     settings: dict[str, Any] = field(default_factory=dict)
@@ -58,6 +59,7 @@ class Variant:
     travel_speed: float = wheel_drawbar.TRAVEL_SPEED
     drive_scale: float = 1.0
     bed_settle: str | None = None
+    marker_placement: str = "on_surface"
 
 
 VARIANTS = (
@@ -113,6 +115,13 @@ VARIANTS = (
     # a bed that falls into its weight rings down, hangs on its walls and keeps a high
     # lateral stress (validation.md §3.3): one that creeps into it, in uniaxial strain
     Variant("bed settled quasi-statically", bed_settle="quasi_static"),
+    # the wheel of its design size: markers d0/2 inside its surfaces, sheared with the
+    # surface's speed (docs/traction.md §6)
+    Variant(
+        "inset markers with the surface's velocity",
+        {"body_velocity": "surface"},
+        marker_placement="inset",
+    ),
 )
 
 
@@ -125,8 +134,10 @@ def run_key(variant: Variant, slip: float | None, spacing: float) -> str:
 
 def pressable(variant: Variant) -> bool:
     """Whether a press tells the variant from the default: it changes the soil, the
-    numerics or the bed's settle, not only the carriage speed or the drive's length."""
-    return bool(variant.settings or variant.soil or variant.bed_settle) or variant.name == "default"
+    numerics, the bed's settle or the markers, not only the carriage speed or the drive's
+    length."""
+    changes = variant.settings or variant.soil or variant.bed_settle
+    return bool(changes) or variant.marker_placement != "on_surface" or variant.name == "default"
 
 
 def table(rows: dict[str, dict[str, Any]], spacing: float) -> str:
@@ -189,6 +200,7 @@ def main() -> None:
                 settings=variant.settings,
                 soil=variant.soil,
                 bed_settle=variant.bed_settle or "light_damping",
+                marker_placement=variant.marker_placement,
             )
         else:
             record = wheel_drawbar.simulate(
@@ -200,6 +212,7 @@ def main() -> None:
                 travel_speed=variant.travel_speed,
                 drive_scale=variant.drive_scale,
                 bed_settle=variant.bed_settle,
+                marker_placement=variant.marker_placement,
             )
         done[key] = {"key": key, "variant": variant.name, **record}
         append_record(journal, done[key])

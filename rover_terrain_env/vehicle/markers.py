@@ -22,9 +22,10 @@ Placement against the design's surfaces (``placement``, docs/vehicle.md §2.3): 
 about d0/2 beyond a marker layer, so with the layers on the design's surfaces ("on_surface",
 the paper's generator, the default) the soil meets a wheel d0/2 larger on every face. "inset"
 moves every face's layers d0/2 inwards (rim layers to R - d0/2, R - 3 d0/2, ...; rim rows
-over |y| <= W/2 - d0/2; grouser layers with the rim, spans d0/2 narrower), so the soil meets
-the design's rim, sides and grouser tips. A grouser thinner than d0 keeps its rows: the soil
-already meets it d0/2 off its mid-plane.
+over |y| <= W/2 - d0/2; grouser layers with the rim, each end of their spans d0/2 in), so
+the soil meets the design's rim, sides and grouser tips. A grouser's rows across its
+thickness stay (moved in, one not thicker than d0 would keep none), so its flanks keep the
+d0/2 stand-off.
 
 Deviation from the paper's code, on purpose: the paper drops grousers shorter than 2 d0 (at
 d0 = 5 mm, anything under 1 cm). Here a grouser keeps its tip layer as long as it is at least
