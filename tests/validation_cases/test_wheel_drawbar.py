@@ -109,6 +109,17 @@ def test_inset_markers_put_the_effective_rim_on_the_wheel_and_are_not_the_case()
     assert wheel_drawbar.is_current({**record, "marker_placement": "on_surface"})
 
 
+def test_a_record_older_than_a_terrain_setting_counts_with_its_behaviour_then() -> None:
+    """Runs journaled before the body-velocity setting existed had the markers' own velocity:
+    they stay current; a run with the surface's velocity is not the case's."""
+    numerics = dict(wheel_drawbar.setup()["numerics"])
+    assert numerics.pop("body_velocity") == "markers"
+    old = {"setup": {**wheel_drawbar.setup(), "numerics": numerics}, "kind": "press"}
+    assert wheel_drawbar.is_current(old)
+    surface = {**numerics, "body_velocity": "surface"}
+    assert not wheel_drawbar.is_current({**old, "setup": {**old["setup"], "numerics": surface}})
+
+
 def test_grousers_count_only_where_the_spacing_keeps_them() -> None:
     assert not wheel_tests.grousers_resolved(0.02)
     assert wheel_tests.grousers_resolved(0.01)

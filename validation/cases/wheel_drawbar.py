@@ -95,11 +95,19 @@ def setup(body_slip: str = "no_slip") -> dict[str, Any]:
     return json.loads(json.dumps(constants))
 
 
+#: terrain settings added after journaled runs were made, with the behaviour those runs had
+ADDED_NUMERICS = {"body_velocity": "markers"}
+
+
 def is_current(record: Mapping[str, Any], body_slip: str = "no_slip") -> bool:
     """Whether a journaled run was made with this case's constants: the same :func:`setup`,
     the markers on the wheel's surfaces (records older than the placement had them there),
-    and for a drive the slip held at the effective rim."""
-    if record.get("setup") != setup(body_slip):
+    and for a drive the slip held at the effective rim. A terrain setting added after a
+    record was made counts with the value the code then had (:data:`ADDED_NUMERICS`)."""
+    stored = record.get("setup")
+    if isinstance(stored, Mapping) and isinstance(stored.get("numerics"), Mapping):
+        stored = {**stored, "numerics": {**ADDED_NUMERICS, **stored["numerics"]}}
+    if stored != setup(body_slip):
         return False
     if record.get("marker_placement", "on_surface") != "on_surface":
         return False
