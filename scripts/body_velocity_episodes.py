@@ -1,5 +1,5 @@
 """What the wheel markers' velocity point and placement do to rover episodes
-(docs/traction.md §5).
+(docs/traction.md §5, §6).
 
 Runs one rover scenario for named designs of the study box with each wheel model of
 :data:`MODELS`: the terrain's ``body_velocity`` and the wheels' ``marker_placement``

@@ -131,11 +131,8 @@ def run(
 
 def record_name(wheel_name: str, spacing: float, body_velocity: str, placement: str) -> str:
     """The record's file name; the default wheel model adds nothing to it."""
-    model = (
-        ""
-        if (body_velocity, placement) == ("markers", "on_surface")
-        else (f"_{body_velocity}_{placement}")
-    )
+    default = (body_velocity, placement) == ("markers", "on_surface")
+    model = "" if default else f"_{body_velocity}_{placement}"
     return f"{wheel_name}_{spacing:g}{model}.json"
 
 

@@ -7,7 +7,8 @@ rim, at the angle theta from the bottom (positive towards the direction of trave
 is split into the pressure sigma, pushing on the rim towards its axis, and the shear tau along
 the rim, positive where it pushes the bottom of the rim forward; each is summed over the rim's
 width and the markers' layers in 10 degree bins and divided by the bin's area on the effective
-rim (radius r_o + d0/2, docs/vehicle.md §2.3). The drawbar pull is then the sum of two parts:
+rim (radius r_o + d0/2, or r_o with ``--marker-placement inset``, docs/vehicle.md §2.3). The
+drawbar pull is then the sum of two parts:
 
     DP = sum(-sigma sin(theta) + tau cos(theta)) dA,
 
@@ -103,7 +104,8 @@ def main() -> None:
     parser.add_argument(
         "--slip-at-effective-rim",
         action="store_true",
-        help="the slip holds at the effective rim r_o + d0/2, not at the wheel's radius",
+        help="the slip holds at the effective rim (r_o + d0/2; r_o with inset markers), not at "
+        "the wheel's radius",
     )
     parser.add_argument(
         "--marker-placement",
