@@ -127,16 +127,25 @@ def wheel_markers(wheel: WheelDesign, spacing: float, placement: str = "on_surfa
     Returns:
         ``m x 3`` float64 marker positions in the wheel frame (origin at the centre, axle +y).
     """
+    rim, grousers = _rim_and_grousers(wheel, spacing, placement)
+    return np.concatenate([rim, grousers], axis=0)
+
+
+def _rim_and_grousers(
+    wheel: WheelDesign, spacing: float, placement: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """The rim shell's and the grousers' markers (each ``k x 3``, wheel frame [m]), in the
+    order :func:`wheel_markers` concatenates them."""
     spacing = check_range("spacing", spacing, 0.0, wheel.r_o, lo_open=True, unit="m")
-    parts = [_rim_markers(wheel, spacing, placement)]
     plate = _grouser_plate(wheel, spacing, placement)
+    grousers = [np.zeros((0, 3))]
     for theta in wheel.grouser_azimuths():
         cos_t, sin_t = math.cos(theta), math.sin(theta)
         # e_r = (cos, 0, sin), e_t = (-sin, 0, cos): p = u e_r + s e_t + y e_y
         x = plate[:, 0] * cos_t - plate[:, 1] * sin_t
         z = plate[:, 0] * sin_t + plate[:, 1] * cos_t
-        parts.append(np.stack([x, plate[:, 2], z], axis=1))
-    return np.concatenate(parts, axis=0)
+        grousers.append(np.stack([x, plate[:, 2], z], axis=1))
+    return _rim_markers(wheel, spacing, placement), np.concatenate(grousers, axis=0)
 
 
 def wheel_velocity_points(
@@ -158,9 +167,7 @@ def wheel_velocity_points(
     the axis (inset placement's core, :func:`rim_layer_radii`) have no nearest point on the
     cylinder and keep theirs: the centre's velocity.
     """
-    points = wheel_markers(wheel, spacing, placement)
-    rim = len(_rim_markers(wheel, spacing, placement))
-    shell = points[:rim]
+    shell, grousers = _rim_and_grousers(wheel, spacing, placement)
     radius = np.hypot(shell[:, 0], shell[:, 2])
     stand_off = 0.5 * spacing - marker_inset(placement, spacing)
     outer = wheel.rim_radius + stand_off
@@ -170,4 +177,4 @@ def wheel_velocity_points(
     scale = np.where(on_cylinder, outer / np.where(radius > 0.0, radius, 1.0), 1.0)
     shell[:, 0] *= scale
     shell[:, 2] *= scale
-    return points
+    return np.concatenate([shell, grousers], axis=0)
